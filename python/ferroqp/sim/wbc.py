@@ -79,6 +79,9 @@ class WholeBodyKinematics:
         nv = robot.model.nv
         self._jp, self._jr = np.zeros((3, nv)), np.zeros((3, nv))
         self._kp = robot.model.actuator_gainprm[:, 0].copy()
+        # The servos apply kp(ctrl − q) − kv q̇; offsetting the target by (kv/kp) q̇_des cancels
+        # the damping's lag while a joint moves (the swing leg lagged then overshot its target).
+        self._kv_over_kp = -robot.model.actuator_biasprm[:, 2] / self._kp
         self._mass = float(robot.model.body_subtreemass[robot.pelvis])
 
     def anchor(self, side: str, pos: FloatArray, R: FloatArray, yaw: bool = True) -> FloatArray:
@@ -137,7 +140,8 @@ class WholeBodyKinematics:
         mujoco.mj_kinematics(m, d)
         mujoco.mj_comPos(m, d)
         self.q_cmd = d.qpos[7:].copy()
-        return self.q_cmd + self.gravity_feedforward(targets.load) / self._kp
+        damping_ff = self._kv_over_kp * qdot[6:]
+        return self.q_cmd + damping_ff + self.gravity_feedforward(targets.load) / self._kp
 
     def gravity_feedforward(self, load: dict[str, float] | None) -> FloatArray:
         """Static joint torques holding the kinematic copy against gravity on its feet.
