@@ -107,9 +107,19 @@ def test_planner_alternates_and_respects_limits() -> None:
 
 
 def test_swing_is_smooth() -> None:
+    start, goal, dur = [0, 0, 0], [0.2, 0, 0.1], 0.3
     for tau in (0.0, 1.0):
-        _, vel = swing_pose([0, 0, 0], [0.2, 0, 0.1], tau, 0.3)
+        _, vel, acc = swing_pose(start, goal, tau, dur)
         np.testing.assert_allclose(vel, 0.0, atol=1e-12)
+        np.testing.assert_allclose(acc, 0.0, atol=1e-12)
+    # The derivatives are those of the pose, by central differences in time.
+    h = 1e-6
+    for tau in (0.2, 0.5, 0.8):
+        lo, vlo, _ = swing_pose(start, goal, tau - h / dur, dur)
+        hi, vhi, _ = swing_pose(start, goal, tau + h / dur, dur)
+        _, vel, acc = swing_pose(start, goal, tau, dur)
+        np.testing.assert_allclose(vel, (hi - lo) / (2 * h), rtol=1e-6, atol=1e-8)
+        np.testing.assert_allclose(acc, (vhi - vlo) / (2 * h), rtol=1e-5, atol=1e-6)
 
 
 def test_bad_input_names_argument() -> None:

@@ -13,16 +13,18 @@ import numpy.typing as npt
 FloatArray = npt.NDArray[np.float64]
 
 
-def _quintic(tau: float) -> tuple[float, float]:
+def _quintic(tau: float) -> tuple[float, float, float]:
     s = tau**3 * (10 - 15 * tau + 6 * tau**2)
     ds = 30 * tau**2 * (1 - tau) ** 2
-    return s, ds
+    dds = 60 * tau * (1 - tau) * (1 - 2 * tau)
+    return s, ds, dds
 
 
 def swing_pose(
     start: FloatArray, goal: FloatArray, tau: float, duration: float, height: float = 0.06
-) -> tuple[FloatArray, FloatArray]:
-    """Swing-foot ``[x, y, z, θ]`` and its time derivative at phase ``tau ∈ [0, 1]``.
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Swing-foot ``[x, y, z, θ]`` and its first and second time derivatives at phase
+    ``tau ∈ [0, 1]``.
 
     ``start`` and ``goal`` are ``[x, y, θ]`` footstep poses on the ground (z = 0);
     ``duration`` is the swing time in seconds.
@@ -32,11 +34,15 @@ def swing_pose(
     if not duration > 0:
         raise ValueError(f"duration must be positive, got {duration}")
     start, goal = np.asarray(start, dtype=float), np.asarray(goal, dtype=float)
-    s, ds = _quintic(tau)
+    s, ds, dds = _quintic(tau)
     dth = (goal[2] - start[2] + np.pi) % (2 * np.pi) - np.pi
-    xy = start[:2] + s * (goal[:2] - start[:2])
-    z = 64 * height * tau**3 * (1 - tau) ** 3
-    dz = 64 * height * 3 * tau**2 * (1 - tau) ** 2 * (1 - 2 * tau)
+    step = goal[:2] - start[:2]
+    xy = start[:2] + s * step
+    g = tau * (1 - tau)  # the bump is 64 h g³
+    z = 64 * height * g**3
+    dz = 192 * height * g**2 * (1 - 2 * tau)
+    ddz = 192 * height * (2 * g * (1 - 2 * tau) ** 2 - 2 * g**2)
     pose = np.array([xy[0], xy[1], z, start[2] + s * dth])
-    vel = np.array([*(ds * (goal[:2] - start[:2])), dz, ds * dth]) / duration
-    return pose, vel
+    vel = np.array([*(ds * step), dz, ds * dth]) / duration
+    acc = np.array([*(dds * step), ddz, dds * dth]) / duration**2
+    return pose, vel, acc

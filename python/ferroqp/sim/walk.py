@@ -18,8 +18,9 @@ import numpy.typing as npt
 from ..gait import ISMPC, FootGeometry, PreviewController, plan_from_velocity, swing_pose
 from ..gait.footsteps import FootstepPlan
 from ..gait.zmp import region_centres, support_phase, swing_phase, zmp_inside
+from .dynamics import InverseDynamicsWBC
 from .g1 import G1
-from .wbc import TaskTargets, WholeBodyKinematics, yaw_matrix
+from .wbc import FootTarget, TaskTargets, WholeBodyKinematics, yaw_matrix
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -49,6 +50,9 @@ class Push:
         return push
 
 
+TRACKERS = ("dynamic", "kinematic")
+
+
 @dataclass
 class WalkConfig:
     """What to walk and how."""
@@ -64,27 +68,26 @@ class WalkConfig:
     com_height: float = 0.64
     settle: float = 1.0
     delta: float = 0.01
+    tracker: str = "dynamic"
+    """``"dynamic"``: the inverse-dynamics QP (:mod:`.dynamics`) on the measured robot;
+    ``"kinematic"``: the pseudoinverse scheme of seed 000 on a kinematic copy (:mod:`.wbc`),
+    which falls after about 3.4 s (the servo lag and the swing leg's momentum, see
+    :mod:`.dynamics`)."""
     state_feedback: float = 0.0
-    """Weight of the measured CoM state against the generator's own prediction (0…1). 0 (the
-    generator runs on its own state) walks longest so far; 0.1–1 fall sooner (see the issue)."""
+    """Weight of the measured CoM state against the generator's own prediction (0…1) in the
+    state the generator is re-solved from each tick. With the dynamic tracker the measured
+    state also enters through the tracker's feedback on the CoM error."""
     qp_method: str = "admm"
-    anchor: bool = False
-    """Re-anchor the kinematic copy on the measured support foot every tick, and move the
-    plan to where each foot actually landed (seed 000: tasks relative to the support foot).
-    Off by default: with it the G1 falls at 2.65 s instead of 3.2 s, because the real feet
-    roll onto two of their four contact spheres and the whole robot yaws ±0.2 rad per step,
-    which the anchor copies into the kinematic copy (see the issue's progress notes)."""
-    anchor_yaw: bool = True
-    """Re-anchor the heading too (else the position only)."""
-    bias_filter: float = 0.0
-    """Low-pass rate (1/s) of the measured-minus-kinematic CoM offset subtracted from the CoM
-    target (0: no compensation)."""
 
     def __post_init__(self) -> None:
         if self.method not in METHODS:
             raise ValueError(f"method must be one of {METHODS}, got {self.method!r}")
+        if self.tracker not in TRACKERS:
+            raise ValueError(f"tracker must be one of {TRACKERS}, got {self.tracker!r}")
         if not self.seconds > 0:
             raise ValueError(f"seconds must be positive, got {self.seconds}")
+        if not 0.0 <= self.state_feedback <= 1.0:
+            raise ValueError(f"state_feedback must lie in [0, 1], got {self.state_feedback}")
 
 
 @dataclass
@@ -100,7 +103,6 @@ class WalkLog:
     inside: list[bool] = field(default_factory=list)
     solve_us: list[float] = field(default_factory=list)
     frames: list[np.ndarray] = field(default_factory=list)
-    debug: list[dict] = field(default_factory=list)
 
 
 @dataclass
@@ -115,12 +117,13 @@ class WalkResult:
 def _targets(
     plan: FootstepPlan,
     t: float,
-    com: FloatArray,
-    com_vel: FloatArray,
+    gen: tuple[FloatArray, FloatArray, FloatArray],
     ground: float,
     stance: dict[str, FloatArray],
 ) -> TaskTargets:
-    """Task targets at plan time ``t``: support feet where they stand, the swing foot moving."""
+    """Task targets at plan time ``t`` (``t < 0``: standing on the initial stance): support
+    feet where they stand, the swing foot on its trajectory; ``gen`` is the generator's CoM
+    position, velocity and acceleration."""
     feet = {}
     sw = swing_phase(plan, t) if t >= 0 else None
     swinging = plan.sides[sw[0]] if sw else None
@@ -128,17 +131,18 @@ def _targets(
         if side == swinging:
             j0, j1, tau = sw
             dur = plan.ss_fraction * plan.duration(plan.step_index(t))
-            pose, vel = swing_pose(plan.poses[j0], plan.poses[j1], tau, dur)
-            feet[side] = (
+            pose, vel, acc = swing_pose(plan.poses[j0], plan.poses[j1], tau, dur)
+            feet[side] = FootTarget(
                 np.array([pose[0], pose[1], ground + pose[2]]),
                 yaw_matrix(pose[3]),
                 vel[:3],
                 float(vel[3]),
+                acc[:3],
             )
             stance[side] = plan.poses[j1]
         else:
             p = stance[side]
-            feet[side] = (np.array([p[0], p[1], ground]), yaw_matrix(p[2]), np.zeros(3), 0.0)
+            feet[side] = FootTarget(np.array([p[0], p[1], ground]), yaw_matrix(p[2]))
     yaw = math.atan2(
         math.sin(stance["left"][2]) + math.sin(stance["right"][2]),
         math.cos(stance["left"][2]) + math.cos(stance["right"][2]),
@@ -152,18 +156,75 @@ def _targets(
         load[plan.sides[b]] += w
         if swinging is not None:
             load = {side: float(side != swinging) for side in ("left", "right")}
-    return TaskTargets(com, com_vel, yaw, feet, load)
+    com, com_vel, com_acc = gen
+    return TaskTargets(com, com_vel, yaw, feet, load, com_acc)
 
 
-def walk(
-    cfg: WalkConfig, *, progress: bool = False, render: bool = False, debug: bool = False
-) -> WalkResult:
+class _Generator:
+    """The CoM/ZMP generator (IS-MPC or preview control) with its own state, re-solved each
+    tick from that state blended with the measured CoM (``state_feedback``)."""
+
+    def __init__(self, cfg: WalkConfig, plan: FootstepPlan, com0: FloatArray) -> None:
+        self.cfg = cfg
+        self.eta = math.sqrt(9.81 / cfg.com_height)
+        self.plan = plan
+        self.mpc = None
+        self.preview = None
+        if cfg.method == "ismpc":
+            self.mpc = ISMPC(
+                plan,
+                self.eta,
+                delta=cfg.delta,
+                tail=cfg.tail,
+                auto_footsteps=cfg.auto_footsteps,
+                method=cfg.qp_method,
+            )
+        else:
+            self.preview = PreviewController(cfg.com_height, cfg.delta)
+            self.preview.reset(com0[:2])
+        self.own = np.column_stack([com0[:2], np.zeros(2)])  # [[c, ċ]_x, [c, ċ]_y]
+        self.zmp = com0[:2].copy()  # IS-MPC's ZMP: an input integrator, the generator's own
+
+    def step(self, t: float, measured: FloatArray) -> tuple[FloatArray, FloatArray, float]:
+        """Advance one tick. Returns the CoM state tracked now (position, velocity and
+        acceleration rows ``[[c, ċ, c̈]_x, [c, ċ, c̈]_y]``), the CoM at the end of the tick,
+        and the solve time in µs; ``self.zmp_plan`` is the ZMP planned for this tick."""
+        fb = self.cfg.state_feedback
+        if self.mpc is not None:
+            state = self.own + fb * (measured - self.own)
+            t0 = time.perf_counter()
+            res = self.mpc.solve(t, np.column_stack([state, self.zmp]))
+            if res.status != "solved" and fb > 0:
+                # The measured state left the region the stability constraint can hold:
+                # keep walking on the generator's own state.
+                state = self.own
+                res = self.mpc.solve(t, np.column_stack([state, self.zmp]))
+            solve_us = (time.perf_counter() - t0) * 1e6 if fb > 0 else res.solve_time_us
+            self.zmp_plan = self.zmp.copy()
+            acc = self.eta**2 * (state[:, 0] - self.zmp)
+            self.zmp = res.next_state[:, 2]
+            self.own = res.next_state[:, :2].copy()
+            return np.column_stack([state, acc]), self.own[:, 0], solve_us
+        pv = self.preview
+        times = t + self.cfg.delta * np.arange(pv.N)
+        ref = region_centres(self.plan, support_phase(self.plan, times), FootGeometry())
+        pv.state[:, :2] += fb * (measured - pv.state[:, :2])
+        now = pv.state[:, :3].copy()
+        self.zmp_plan = pv.zmp()
+        t0 = time.perf_counter()
+        nxt = pv.step(ref)
+        solve_us = (time.perf_counter() - t0) * 1e6
+        return now, nxt[:, 0], solve_us
+
+
+def walk(cfg: WalkConfig, *, progress: bool = False, render: bool = False) -> WalkResult:
     """Walk the G1 as configured and return the log and metrics."""
+    import mujoco
+
     robot = G1()
     m, d = robot.model, robot.data
     substeps = round(cfg.delta / m.opt.timestep)
     foot = FootGeometry()
-    eta = math.sqrt(9.81 / cfg.com_height)
     left, _ = robot.foot_pose("left")
     right, _ = robot.foot_pose("right")
     ground = float(left[2])
@@ -177,29 +238,12 @@ def walk(
         start=start,
     )
     stance = {plan.sides[0]: plan.poses[0].copy(), plan.sides[1]: plan.poses[1].copy()}
-    mpc = (
-        ISMPC(
-            plan,
-            eta,
-            delta=cfg.delta,
-            tail=cfg.tail,
-            auto_footsteps=cfg.auto_footsteps,
-            method=cfg.qp_method,
-        )
-        if cfg.method == "ismpc"
-        else None
-    )
-    preview = PreviewController(cfg.com_height, cfg.delta) if cfg.method == "preview" else None
-    wbc = WholeBodyKinematics(robot)
     c0 = robot.com()
-    zmp_state = c0[:2].copy()  # the IS-MPC generator's own ZMP
-    planned: FloatArray | None = None  # the generator's own CoM state, blended with the measured
+    gen = _Generator(cfg, plan, c0)
+    dynamic = cfg.tracker == "dynamic"
+    tracker = InverseDynamicsWBC(robot) if dynamic else WholeBodyKinematics(robot)
     log = WalkLog()
-    renderer = None
-    if render:
-        import mujoco
-
-        renderer = mujoco.Renderer(m, 480, 640)
+    renderer = mujoco.Renderer(m, 480, 640) if render else None
     ticks = round((cfg.settle + cfg.seconds) / cfg.delta)
     bar = None
     if progress:
@@ -208,125 +252,50 @@ def walk(
         bar = tqdm(total=ticks, unit="tick", desc="walk")
     wall0 = time.perf_counter()
     fell = False
-    anchor_side = plan.sides[1]
-    landed_idx = 1
-    bias = np.zeros(2)
     for k in range(ticks):
         t_sim = k * cfg.delta
         t = t_sim - cfg.settle  # plan time; negative while crouching to walking height
         c, cd = robot.com(), robot.com_velocity()
-        if t >= 0 and cfg.anchor:
-            sw = swing_phase(plan, t)
-            if sw is not None:
-                anchor_side = "left" if plan.sides[sw[0]] == "right" else "right"
-            j = plan.step_index(t)
-            tau = (t - plan.starts[j]) / plan.duration(j)
-            now = j + 1 if (j >= 1 and tau >= plan.ss_fraction) else max(j, 1)
-            if now > landed_idx and now < len(plan):
-                landed_idx = now
-                p_meas, _ = robot.foot_pose(plan.sides[now])
-                shift = p_meas[:2] - plan.poses[now, :2]
-                if mpc is not None and cfg.auto_footsteps:
-                    plan.poses[now, :2] += shift
-                else:
-                    plan.poses[now:, :2] += shift
-                stance[plan.sides[now]] = plan.poses[now].copy()
-            p_sup, R_sup = robot.foot_pose(anchor_side)
-            wbc.anchor(anchor_side, p_sup, R_sup, cfg.anchor_yaw)
-        if cfg.bias_filter > 0 and t >= 0:
-            a = min(cfg.bias_filter * cfg.delta, 1.0)
-            bias += a * ((c[:2] - wbc.com()[:2]) - bias)
         if t < 0:
             s = min(t_sim / (0.8 * cfg.settle), 1.0)
+            ds = 1.0 / (0.8 * cfg.settle) if s < 1.0 else 0.0
             z = c0[2] + (cfg.com_height - c0[2]) * (3 * s * s - 2 * s**3)
-            com_des, vel_des = np.array([c0[0], c0[1], z]), np.zeros(3)
-            solve_us = float("nan")
-            zmp_plan = zmp_state.copy()
-        elif mpc is not None:
-            measured = np.array([[c[0], cd[0]], [c[1], cd[1]]])
-            if planned is None:
-                planned = np.column_stack([measured[:, 0], np.zeros(2)])
-            cstate = planned + cfg.state_feedback * (measured - planned)
-            state = np.column_stack([cstate, zmp_state])
-            res = mpc.solve(t, state)
-            zmp_plan = zmp_state.copy()
-            zmp_state = res.next_state[:, 2]
-            planned = res.next_state[:, :2].copy()
-            com_des = np.array([*res.next_state[:, 0], cfg.com_height])
-            vel_des = np.array([*res.next_state[:, 1], 0.0])
-            solve_us = res.solve_time_us
+            vz = (cfg.com_height - c0[2]) * (6 * s - 6 * s * s) * ds
+            com_state = (np.array([c0[0], c0[1], z]), np.array([0.0, 0.0, vz]), np.zeros(3))
+            com_next, solve_us = com_state[0], float("nan")
+            zmp_plan = c0[:2].copy()
         else:
-            times = t + cfg.delta * np.arange(preview.N)
-            ref = region_centres(plan, support_phase(plan, times), foot)
-            # The cart-table state is the controller's own (overwriting it with the measured
-            # CoM each tick, with the acceleration kept, made it diverge); the measured CoM
-            # enters by the same blend as for IS-MPC.
-            if planned is None:
-                planned = np.zeros((2, 2))
-                preview.reset(c[:2])
             measured = np.array([[c[0], cd[0]], [c[1], cd[1]]])
-            preview.state[:, :2] += cfg.state_feedback * (measured - preview.state[:, :2])
-            zmp_plan = preview.zmp()
-            t0 = time.perf_counter()
-            st = preview.step(ref)
-            solve_us = (time.perf_counter() - t0) * 1e6
-            com_des = np.array([*st[:, 0], cfg.com_height])
-            vel_des = np.array([*st[:, 1], 0.0])
-        com_cmd = com_des.copy()
-        if cfg.bias_filter > 0 and t >= 0:
-            com_cmd[:2] -= bias
-        targets = _targets(plan, max(t, -1.0) if t >= 0 else -1.0, com_cmd, vel_des, ground, stance)
-        d.ctrl[:] = wbc.step(targets, cfg.delta)
-        if debug and t >= 0:
-            log.debug.append(
-                {
-                    "t": t,
-                    "com": c.copy(),
-                    "com_vel": cd.copy(),
-                    "kin_com": wbc.com(),
-                    "com_des": com_des.copy(),
-                    "anchor": anchor_side,
-                    "feet": {sd: robot.foot_pose(sd)[0] for sd in ("left", "right")},
-                    "kin_feet": {
-                        sd: wbc.kin.xpos[robot.feet[sd]].copy() for sd in ("left", "right")
-                    },
-                    "targets": {sd: v[0].copy() for sd, v in targets.feet.items()},
-                    "tilt": robot.tilt(),
-                    "yaw": {
-                        sd: math.atan2(robot.foot_pose(sd)[1][1, 0], robot.foot_pose(sd)[1][0, 0])
-                        for sd in ("left", "right")
-                    },
-                    "pelvis_R": d.xmat[robot.pelvis].reshape(3, 3).copy(),
-                    "foot_tilt": {
-                        sd: math.acos(min(1.0, robot.foot_pose(sd)[1][2, 2]))
-                        for sd in ("left", "right")
-                    },
-                    "ncontact": {
-                        sd: sum(
-                            1
-                            for i in range(d.ncon)
-                            if m.geom_bodyid[d.contact[i].geom1] == robot.feet[sd]
-                            or m.geom_bodyid[d.contact[i].geom2] == robot.feet[sd]
-                        )
-                        for sd in ("left", "right")
-                    },
-                    "pitch": float(d.xmat[robot.torso].reshape(3, 3)[0, 2]),
-                }
+            now, nxt, solve_us = gen.step(t, measured)
+            zmp_plan = gen.zmp_plan
+            com_state = (
+                np.array([*now[:, 0], cfg.com_height]),
+                np.array([*now[:, 1], 0.0]),
+                np.array([*now[:, 2], 0.0]),
             )
+            com_next = np.array([*nxt, cfg.com_height])
         force = np.zeros(3)
         for p in cfg.pushes:
-            if p.t <= t_sim - cfg.settle < p.t + p.dur:
+            if p.t <= t < p.t + p.dur:
                 force += [p.fx, p.fy, 0.0]
         d.xfrc_applied[robot.torso, :3] = force
-        for _ in range(substeps):
-            import mujoco
-
-            mujoco.mj_step(m, d)
+        if dynamic:
+            targets = _targets(plan, t, com_state, ground, stance)
+            tracker.compute(targets, cfg.delta)
+            for _ in range(substeps):
+                tracker.apply()
+                mujoco.mj_step(m, d)
+        else:
+            # The kinematic copy is integrated over the tick towards the end-of-tick target.
+            targets = _targets(plan, t, (com_next, *com_state[1:]), ground, stance)
+            d.ctrl[:] = tracker.step(targets, cfg.delta)
+            for _ in range(substeps):
+                mujoco.mj_step(m, d)
         if t >= 0:
             zmp = robot.zmp()
             log.t.append(t)
             log.com.append(robot.com())
-            log.com_plan.append(com_des)
+            log.com_plan.append(com_next)
             log.zmp.append(zmp if zmp is not None else np.full(2, np.nan))
             log.zmp_plan.append(zmp_plan)
             log.region.append(region_centres(plan, support_phase(plan, [t]), foot)[0])
@@ -402,7 +371,7 @@ def stand(seconds: float = 3.0, com_height: float = 0.64, crouch: float = 0.8) -
             np.array([c0[0], c0[1], z]),
             np.zeros(3),
             0.0,
-            {side: (p, R, np.zeros(3), 0.0) for side, (p, R) in feet.items()},
+            {side: FootTarget(p, R) for side, (p, R) in feet.items()},
         )
         d.ctrl[:] = wbc.step(targets, 0.01)
         for _ in range(substeps):

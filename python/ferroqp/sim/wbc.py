@@ -12,7 +12,7 @@ joints towards the nominal posture.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
@@ -26,7 +26,23 @@ BENT_KNEE = (-0.3, 0.6, -0.3)
 """Hip pitch, knee and ankle pitch offsets (rad) of the nominal posture from ``stand``."""
 
 
-def _rotation_error(R_des: FloatArray, R: FloatArray) -> FloatArray:
+def bent_knee_posture(q_stand: FloatArray) -> FloatArray:
+    """The nominal joint posture: ``stand`` with the legs bent by :data:`BENT_KNEE`.
+
+    The ``stand`` keyframe has straight knees: a kinematic singularity where the CoM height's
+    Jacobian has no knee component, so lowering the CoM from there let the tracking pitch the
+    torso and hyperextend the knees into their limit (a backward tip-over). A bent-knee
+    nominal posture selects forward knee flexion from the first tick.
+    """
+    q = np.array(q_stand, dtype=float)
+    for leg in (0, 6):  # hip pitch, knee, ankle pitch of the left and right leg
+        q[leg + 0] += BENT_KNEE[0]
+        q[leg + 3] += BENT_KNEE[1]
+        q[leg + 4] += BENT_KNEE[2]
+    return q
+
+
+def rotation_error(R_des: FloatArray, R: FloatArray) -> FloatArray:
     """Rotation vector taking ``R`` to ``R_des`` (world frame)."""
     q_des, q, dq = np.zeros(4), np.zeros(4), np.zeros(3)
     mujoco.mju_mat2Quat(q_des, R_des.ravel())
@@ -42,16 +58,28 @@ def yaw_matrix(theta: float) -> FloatArray:
 
 
 @dataclass
+class FootTarget:
+    """Desired pose of one foot's ankle-roll link and its motion."""
+
+    pos: FloatArray
+    R: FloatArray
+    vel: FloatArray = field(default_factory=lambda: np.zeros(3))
+    yaw_rate: float = 0.0
+    acc: FloatArray = field(default_factory=lambda: np.zeros(3))
+
+
+@dataclass
 class TaskTargets:
-    """Desired CoM, torso heading and foot poses (position, rotation, linear/angular velocity)."""
+    """Desired CoM (position, velocity, acceleration), torso heading and foot poses."""
 
     com: FloatArray
     com_vel: FloatArray
     torso_yaw: float
-    feet: dict[str, tuple[FloatArray, FloatArray, FloatArray, float]]
-    """side → (position, rotation matrix, linear velocity, yaw rate)."""
+    feet: dict[str, FootTarget]
     load: dict[str, float] | None = None
-    """side → share of the body weight the foot carries (None: split by the CoM's position)."""
+    """side → share of the body weight the foot carries (None: split by the CoM's position).
+    A foot with no load is in the air."""
+    com_acc: FloatArray = field(default_factory=lambda: np.zeros(3))
 
 
 class WholeBodyKinematics:
@@ -66,16 +94,7 @@ class WholeBodyKinematics:
         mujoco.mj_kinematics(robot.model, self.kin)
         mujoco.mj_comPos(robot.model, self.kin)
         self.q_cmd = robot.joint_qpos.copy()
-        self.q_nominal = robot.joint_qpos.copy()
-        # The `stand` keyframe has straight knees: a kinematic singularity where the CoM
-        # height's Jacobian has no knee component, so lowering the CoM from there let the
-        # pseudoinverse pitch the torso and hyperextend the knees into their limit (the
-        # backward tip-over). The null-space posture is therefore a bent-knee one, which
-        # selects forward knee flexion from the first tick.
-        for leg in (0, 6):  # hip pitch, knee, ankle pitch of the left and right leg
-            self.q_nominal[leg + 0] += BENT_KNEE[0]
-            self.q_nominal[leg + 3] += BENT_KNEE[1]
-            self.q_nominal[leg + 4] += BENT_KNEE[2]
+        self.q_nominal = bent_knee_posture(robot.joint_qpos)
         nv = robot.model.nv
         self._jp, self._jr = np.zeros((3, nv)), np.zeros((3, nv))
         self._kp = robot.model.actuator_gainprm[:, 0].copy()
@@ -120,13 +139,13 @@ class WholeBodyKinematics:
         mujoco.mj_jacBody(m, d, self._jp, self._jr, r.torso)
         rows.append(self._jr.copy())
         R_torso = d.xmat[r.torso].reshape(3, 3)
-        vels.append(self.gain * _rotation_error(yaw_matrix(targets.torso_yaw), R_torso))
-        for side, (pos, R_des, vel, yaw_rate) in targets.feet.items():
+        vels.append(self.gain * rotation_error(yaw_matrix(targets.torso_yaw), R_torso))
+        for side, f in targets.feet.items():
             mujoco.mj_jacBody(m, d, self._jp, self._jr, r.feet[side])
             rows += [self._jp.copy(), self._jr.copy()]
             p, R = d.xpos[r.feet[side]], d.xmat[r.feet[side]].reshape(3, 3)
-            vels.append(vel + self.gain * (pos - p))
-            vels.append(np.array([0.0, 0.0, yaw_rate]) + self.gain * _rotation_error(R_des, R))
+            vels.append(f.vel + self.gain * (f.pos - p))
+            vels.append(np.array([0.0, 0.0, f.yaw_rate]) + self.gain * rotation_error(f.R, R))
         J = np.vstack(rows)
         v = np.concatenate(vels)
         JJt = J @ J.T + self.damping * np.eye(len(J))
