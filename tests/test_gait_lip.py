@@ -106,6 +106,38 @@ def test_planner_alternates_and_respects_limits() -> None:
         plan_from_list([[0, -0.12, 0], [0, 0.12, 0], [0.5, -0.12, 0]], "right")
 
 
+def test_stability_slack_plans_from_states_the_hard_constraint_cannot_hold() -> None:
+    # 0.5 s into the initial double support, with the CoM 4 cm off to the right: the hard
+    # stability constraint cannot be met inside the support regions, the soft one can.
+    state = np.array([[0.0, 0.0, 0.0], [-0.04, -0.1, 0.0]])
+    hard = ISMPC(plan_from_velocity(0.2, 0.0, 0.0, 4.0), ETA)
+    soft = ISMPC(plan_from_velocity(0.2, 0.0, 0.0, 4.0), ETA, stability_slack=1e8)
+    assert hard.solve(0.5, state).status != "solved"
+    step = soft.solve(0.5, state)
+    assert step.status == "solved"
+    assert abs(step.stability_violation[1]) > 1e-3  # the violation is reported
+    assert zmp_inside(soft.plan, FOOT, 0.5 + DT, step.zmp_plan[0])
+    # From the nominal state the soft constraint is met.
+    nominal = soft.solve(0.0, np.zeros((2, 3)))
+    np.testing.assert_allclose(nominal.stability_violation, 0.0, atol=1e-4)
+
+
+def test_zmp_weight_centres_the_planned_zmp() -> None:
+    def offset(weight: float) -> float:
+        mpc = ISMPC(plan_from_velocity(0.2, 0.0, 0.0, 6.0), ETA, zmp_weight=weight)
+        x, dev = np.zeros((2, 3)), []
+        for k in range(300):
+            step = mpc.solve(k * DT, x)
+            x = step.next_state
+            centre = region_centres(mpc.plan, support_phase(mpc.plan, [(k + 1) * DT]), FOOT)
+            dev.append(np.linalg.norm(x[:, 2] - centre[0]))
+        return float(np.mean(dev))
+
+    assert offset(1000.0) < 0.7 * offset(0.0)
+    with pytest.raises(ValueError, match="zmp_weight"):
+        ISMPC(plan_from_velocity(0.2, 0.0, 0.0, 2.0), ETA, zmp_weight=-1.0)
+
+
 def test_swing_is_smooth() -> None:
     start, goal, dur = [0, 0, 0], [0.2, 0, 0.1], 0.3
     for tau in (0.0, 1.0):

@@ -1,10 +1,5 @@
-"""Closed-loop walking of the MuJoCo G1 (needs the `sim` extra).
-
-The acceptance runs of issue 6 are marked ``slow`` (``pytest -m slow``). None passes yet, so
-they are strict xfails: the G1 falls after 2.6-3.2 s of walking. Measured cause: from the
-first step the feet roll onto two of their four contact spheres (swing foot tilted up to
-0.08 rad, landing 0.03 rad), and the whole robot yaws about ±0.2 rad per step, so the swing
-foot lands about 5 cm off and the CoM ends behind the new support foot.
+"""Closed-loop walking of the MuJoCo G1 (needs the `sim` extra): the acceptance runs of
+issue 6, each a 20 s walk (about 15 s of wall time).
 """
 
 import json
@@ -37,11 +32,6 @@ ACCEPTANCE = [
 ]
 
 
-@pytest.mark.slow
-@pytest.mark.xfail(
-    reason="falls after ~3 s: feet roll onto two contact spheres, robot yaws ±0.2 rad/step",
-    strict=True,
-)
 @pytest.mark.parametrize("name,kw", ACCEPTANCE, ids=[a[0] for a in ACCEPTANCE])
 def test_acceptance(name, kw):
     from ferroqp.sim.walk import Push
@@ -51,6 +41,20 @@ def test_acceptance(name, kw):
         kw["pushes"] = [Push.parse(kw["pushes"])]
     m = walk(WalkConfig(seconds=20.0, **kw)).metrics
     assert not m["fell"]
-    if name == "defaults":
+    assert m["duration_s"] == pytest.approx(20.0)
+    if name in ("defaults", "preview"):
         assert m["distance_m"] >= 3.0
         assert m["zmp_inside_fraction"] >= 0.95
+    if name == "turning":
+        assert m["distance_m"] >= 1.5  # the path curves: 0.2 m/s on a circle of radius 1 m
+
+
+def test_kinematic_tracker_runs_and_reports():
+    m = walk(WalkConfig(seconds=0.5, tracker="kinematic")).metrics
+    assert not m["fell"]
+    assert m["duration_s"] == pytest.approx(0.5)
+
+
+def test_bad_tracker_is_rejected():
+    with pytest.raises(ValueError, match="tracker"):
+        WalkConfig(tracker="bogus")

@@ -44,6 +44,8 @@ def _walk(args: argparse.Namespace) -> int:
             tail=args.tail,
             auto_footsteps=args.auto_footsteps,
             pushes=pushes,
+            tracker=args.tracker,
+            qp_method=args.qp_method,
         )
     except ValueError as err:
         print(f"error: {err}")
@@ -122,6 +124,18 @@ def build_parser() -> argparse.ArgumentParser:
         default=[],
         metavar="t=5.0,fy=40,dur=0.1",
         help="external force on the torso (repeatable)",
+    )
+    walk.add_argument(
+        "--tracker",
+        choices=("dynamic", "kinematic"),
+        default="dynamic",
+        help="whole-body tracking: inverse-dynamics QP (default) or the kinematic scheme",
+    )
+    walk.add_argument(
+        "--qp-method",
+        choices=("admm", "nnls", "gpad"),
+        default="admm",
+        help="ferroqp method for the gait QP (admm)",
     )
     walk.add_argument("--out", help="directory for the plots")
     walk.add_argument("--json", help="write the metrics as JSON here")

@@ -64,6 +64,8 @@ class MPCStep:
     """Predicted ZMP over the control horizon, shape (C, 2)."""
     solve_time_us: float
     status: str
+    stability_violation: FloatArray
+    """The stability constraint's slack per axis (m; zeros when the constraint is hard)."""
 
 
 class ISMPC:
@@ -87,6 +89,16 @@ class ISMPC:
         ``β‖p − p̂‖²`` towards the candidates.
     margin :
         ``(x, y)`` shrinkage of the foot rectangle for the constraint, metres.
+    zmp_weight :
+        Weight of ``Σ‖z − z_centre‖²``, the ZMP's distance from the support region centres
+        (0, the paper's cost, by default). The ZMP-velocity cost alone keeps the planned ZMP
+        on the trailing edge of the moving support region, with no room left for a measured
+        state that differs from the plan by millimetres; a small weight centres it.
+    stability_slack :
+        If given, the stability constraint becomes soft: a slack per axis with this weight on
+        its square. Off (``None``) by default, as in the paper; on, a measured state from
+        which the constraint cannot be met (after a push, or the model mismatch of a real
+        robot) still gets the plan that violates it least instead of an infeasible QP.
     method, settings :
         ferroqp method name and settings.
     """
@@ -104,6 +116,8 @@ class ISMPC:
         beta: float = 1e4,
         foot: FootGeometry | None = None,
         margin: tuple[float, float] = (0.01, 0.008),
+        zmp_weight: float = 0.0,
+        stability_slack: float | None = None,
         method: str = "admm",
         **settings: Any,
     ) -> None:
@@ -115,6 +129,12 @@ class ISMPC:
             raise ValueError(f"eta must be positive, got {eta}")
         if not beta > 0:
             raise ValueError(f"beta must be positive, got {beta}")
+        if stability_slack is not None and not stability_slack > 0:
+            raise ValueError(f"stability_slack must be positive, got {stability_slack}")
+        self.slack = stability_slack
+        if not zmp_weight >= 0:
+            raise ValueError(f"zmp_weight must be nonnegative, got {zmp_weight}")
+        self.zmp_weight = zmp_weight
         self.plan, self.eta, self.delta, self.tail = plan, eta, delta, tail
         self.auto = auto_footsteps
         self.beta = beta
@@ -145,10 +165,14 @@ class ISMPC:
 
     def _build(self, method: str, settings: dict[str, Any]) -> None:
         C, M = self.C, self.M
-        n = 2 * C + 2 * M
+        ns = 2 if self.slack else 0
+        n = 2 * C + 2 * M + ns
         D = sp.diags([np.ones(C), -np.ones(C - 1)], [0, -1], shape=(C, C))
         Pz = 2.0 / self.delta**2 * (D.T @ D)
-        P = sp.block_diag([Pz, Pz, 2 * self.beta * sp.eye(2 * M)] if M else [Pz, Pz]).tocsc()
+        Pz = Pz + 2.0 * self.zmp_weight * sp.eye(C)
+        blocks = [Pz, Pz] + ([2 * self.beta * sp.eye(2 * M)] if M else [])
+        blocks += [2 * self.slack * sp.eye(2)] if ns else []
+        P = sp.block_diag(blocks).tocsc()
         # Fixed sparsity pattern: every ZMP row may involve every footstep variable, so the
         # pattern survives the footsteps shifting through the horizon (values may be zero).
         rows, cols = [], []
@@ -160,8 +184,8 @@ class ISMPC:
         stab = ncon
         ncon += 2
         for ax in range(2):
-            rows += [stab + ax] * C
-            cols += list(range(ax * C, ax * C + C))
+            rows += [stab + ax] * (C + (1 if ns else 0))
+            cols += list(range(ax * C, ax * C + C)) + ([n - ns + ax] if ns else [])
         kin = ncon
         for m in range(M):
             for r in (kin + 2 * m, kin + 2 * m + 1):
@@ -243,7 +267,7 @@ class ISMPC:
             Ad[r, ii], Ad[r, C + ii] = dirv[:, 0], dirv[:, 1]
             if M:
                 Ad[r, 2 * C : 2 * C + M] = -wfoot * dirv[:, :1]
-                Ad[r, 2 * C + M :] = -wfoot * dirv[:, 1:]
+                Ad[r, 2 * C + M : 2 * C + 2 * M] = -wfoot * dirv[:, 1:]
             c0 = np.einsum("ij,ij->i", dirv, const)
             lo[r], hi[r] = c0 - self.half[k], c0 + self.half[k]
         # Stability constraint, one equality per axis.
@@ -259,10 +283,16 @@ class ISMPC:
             rhs = rhs - self.w[C : self.P] @ zdot
         for ax in range(2):
             Ad[self._stab + ax, ax * C : ax * C + C] = self._stab_row
+            if self.slack:
+                Ad[self._stab + ax, self._n - 2 + ax] = -1.0
             # The z_0 term of the sum is constant: −w_0 z_0/δ moves to the right-hand side.
             lo[self._stab + ax] = hi[self._stab + ax] = rhs[ax] + self.w[0] * z0[ax] / self.delta
         q = np.zeros(self._n)
         q[0], q[C] = -2.0 * z0[0] / self.delta**2, -2.0 * z0[1] / self.delta**2
+        if self.zmp_weight:
+            centres = region_centres(plan, ph, foot)
+            q[:C] -= 2.0 * self.zmp_weight * centres[:, 0]
+            q[C : 2 * C] -= 2.0 * self.zmp_weight * centres[:, 1]
         if M:
             self._kinematic_rows(first_free, Ad, lo, hi, q)
         a_vals = Ad[self._rows, self._cols]
@@ -291,6 +321,7 @@ class ISMPC:
             zmp_plan=np.column_stack([x[:C], x[C : 2 * C]]),
             solve_time_us=solve_us,
             status=str(res.status),
+            stability_violation=x[self._n - 2 :].copy() if self.slack else np.zeros(2),
         )
 
     def _kinematic_rows(
@@ -324,7 +355,12 @@ class ISMPC:
     def _warm_start(self, first_free: int, z0: FloatArray) -> FloatArray:
         if self._prev_x is None:
             x = np.concatenate(
-                [np.full(self.C, z0[0]), np.full(self.C, z0[1]), self._footstep_guess(first_free)]
+                [
+                    np.full(self.C, z0[0]),
+                    np.full(self.C, z0[1]),
+                    self._footstep_guess(first_free),
+                    np.zeros(2 if self.slack else 0),
+                ]
             )
             self._solver.warm_start(x=x)
             return x
@@ -336,6 +372,7 @@ class ISMPC:
                 px[C + 1 : 2 * C],
                 px[2 * C - 1 : 2 * C],
                 self._footstep_guess(first_free),
+                np.zeros(2 if self.slack else 0),
             ]
         )
         self._solver.warm_start(x=x)

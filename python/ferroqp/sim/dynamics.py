@@ -36,6 +36,7 @@ import numpy.typing as npt
 
 from .._solve import solve_problem
 from .._types import Problem
+from ..gait import FootGeometry
 from .g1 import G1
 from .wbc import TaskTargets, bent_knee_posture, rotation_error, yaw_matrix
 
@@ -73,8 +74,10 @@ class InverseDynamicsWBC:
         foot_gain: float = 300.0,
         torso_gain: float = 200.0,
         posture_gain: float = 20.0,
+        com_weight: float = 1.0,
         torso_weight: float = 0.3,
         posture_weight: float = 1e-3,
+        sole_margin: tuple[float, float] = (0.02, 0.01),
         friction: float = 0.5,
         min_normal_force: float = 1.0,
         support_damping: float = 20.0,
@@ -84,6 +87,7 @@ class InverseDynamicsWBC:
         self.robot, self.method = robot, method
         self.com_gain, self.foot_gain = com_gain, foot_gain
         self.torso_gain, self.posture_gain = torso_gain, posture_gain
+        self.com_weight = com_weight
         self.torso_weight, self.posture_weight = torso_weight, posture_weight
         self.friction, self.min_normal_force = friction, min_normal_force
         self.support_damping = support_damping
@@ -95,16 +99,22 @@ class InverseDynamicsWBC:
         self._jp, self._jr = np.zeros((3, nv)), np.zeros((3, nv))
         self._jpd, self._jrd = np.zeros((3, nv)), np.zeros((3, nv))
         self._jc_prev: FloatArray | None = None
-        # Sole contact points (bottom of each sphere) in the ankle-roll link frames.
-        self.sole_points: dict[str, list[FloatArray]] = {side: [] for side in robot.feet}
-        for g in range(m.ngeom):
-            if m.geom_type[g] != mujoco.mjtGeom.mjGEOM_SPHERE:
-                continue
-            for side, body in robot.feet.items():
-                if m.geom_bodyid[g] == body:
-                    self.sole_points[side].append(
-                        m.geom_pos[g] - np.array([0.0, 0.0, m.geom_size[g, 0]])
-                    )
+        # The QP's contact points: the corners of the sole rectangle (FootGeometry, the one
+        # the footstep plan uses) shrunk by ``sole_margin``, at the height of the bottom of
+        # the sole spheres. The net wrench fixes the centre of pressure, so the real one
+        # stays inside the shrunk rectangle wherever the physics spreads the load.
+        foot = FootGeometry()
+        g = next(
+            i
+            for i in range(m.ngeom)
+            if m.geom_bodyid[i] == robot.feet["left"]
+            and m.geom_type[i] == mujoco.mjtGeom.mjGEOM_SPHERE
+        )
+        z = m.geom_pos[g, 2] - m.geom_size[g, 0]
+        hx, hy = foot.length / 2 - sole_margin[0], foot.width / 2 - sole_margin[1]
+        self.sole_points = [
+            np.array([foot.offset + sx * hx, sy * hy, z]) for sx in (-1, 1) for sy in (-1, 1)
+        ]
         self.tau = np.zeros(m.nu)
         self.forces = np.zeros(0)
         self.status = "not solved"
@@ -144,7 +154,7 @@ class InverseDynamicsWBC:
         a_com = targets.com_acc + _pd(self.com_gain, targets.com - c, targets.com_vel - jc @ qd)
         rows.append(jc)
         rhs.append(a_com - jcd_qd)
-        weights.append(np.ones(3))
+        weights.append(np.full(3, self.com_weight))
 
         J, jdqd, v = self._body_task(r.torso, d.xipos[r.torso])
         R_torso = d.xmat[r.torso].reshape(3, 3)
@@ -185,7 +195,7 @@ class InverseDynamicsWBC:
             if support.get(side, False):
                 body = r.feet[side]
                 R = d.xmat[body].reshape(3, 3)
-                points += [(body, d.xpos[body] + R @ p) for p in self.sole_points[side]]
+                points += [(body, d.xpos[body] + R @ p) for p in self.sole_points]
         nf = 3 * len(points)
         Jc = np.zeros((nf, nv))
         for k, (body, p) in enumerate(points):

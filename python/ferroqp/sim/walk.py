@@ -52,6 +52,17 @@ class Push:
 
 TRACKERS = ("dynamic", "kinematic")
 
+SOLE_MARGIN = (0.02, 0.01)
+"""How far (x, y in m) inside the foot rectangle both the planned ZMP and the tracker's
+centre of pressure stay: the tracker can only realize a ZMP the plan keeps within its
+reach, and the margin keeps the measured ZMP inside the planned rectangle."""
+
+STABILITY_SLACK = 1e6
+"""Weight of the soft stability constraint when the generator is re-solved from the measured
+state: a real robot's state does not follow the LIP exactly, and with the hard constraint
+IS-MPC is infeasible from most measured states (the plan it follows keeps the ZMP on the
+support boundary, so millimetres of error leave its feasible set)."""
+
 
 @dataclass
 class WalkConfig:
@@ -177,6 +188,8 @@ class _Generator:
                 delta=cfg.delta,
                 tail=cfg.tail,
                 auto_footsteps=cfg.auto_footsteps,
+                margin=SOLE_MARGIN,
+                stability_slack=STABILITY_SLACK if cfg.state_feedback > 0 else None,
                 method=cfg.qp_method,
             )
         else:
@@ -241,7 +254,11 @@ def walk(cfg: WalkConfig, *, progress: bool = False, render: bool = False) -> Wa
     c0 = robot.com()
     gen = _Generator(cfg, plan, c0)
     dynamic = cfg.tracker == "dynamic"
-    tracker = InverseDynamicsWBC(robot) if dynamic else WholeBodyKinematics(robot)
+    tracker = (
+        InverseDynamicsWBC(robot, sole_margin=SOLE_MARGIN)
+        if dynamic
+        else WholeBodyKinematics(robot)
+    )
     log = WalkLog()
     renderer = mujoco.Renderer(m, 480, 640) if render else None
     ticks = round((cfg.settle + cfg.seconds) / cfg.delta)
