@@ -15,7 +15,7 @@ from ferroqp.sim.walk import WalkConfig, walk
 
 
 def test_cli_walk_writes_exactly_the_issue_keys(tmp_path):
-    out = tmp_path / "m.json"
+    out = tmp_path / "new" / "m.json"  # a missing parent directory is created
     main(["walk", "--seconds", "0.5", "--json", str(out), "--out", str(tmp_path / "plots")])
     data = json.loads(out.read_text())
     assert tuple(data) == JSON_KEYS
