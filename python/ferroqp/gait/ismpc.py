@@ -233,11 +233,21 @@ class ISMPC:
         tau = (t - self.plan.starts[j]) / self.plan.duration(j)
         return j + 1 if tau >= self.plan.ss_fraction or j == len(self.plan) - 1 else j
 
-    def solve(self, t: float, state: npt.ArrayLike) -> MPCStep:
-        """Solve at time ``t`` from ``state = [[c, ċ, z]_x, [c, ċ, z]_y]`` (shape (2, 3))."""
+    def solve(
+        self, t: float, state: npt.ArrayLike, footstep_offset: npt.ArrayLike | None = None
+    ) -> MPCStep:
+        """Solve at time ``t`` from ``state = [[c, ċ, z]_x, [c, ċ, z]_y]`` (shape (2, 3)).
+
+        ``footstep_offset`` (x, y; with ``auto_footsteps``) shifts the candidate footsteps the
+        β-cost pulls towards, for this solve only: e.g. by a measured capture-point error, so
+        the chosen footsteps follow a push while the plan itself stays on the LIP.
+        """
         x0 = np.asarray(state, dtype=float)
         if x0.shape != (2, 3):
             raise ValueError(f"state must have shape (2, 3), got {x0.shape}")
+        offset = np.zeros(2) if footstep_offset is None else np.asarray(footstep_offset, float)
+        if offset.shape != (2,) or not np.all(np.isfinite(offset)):
+            raise ValueError(f"footstep_offset must be 2 finite numbers, got {footstep_offset}")
         C, M, plan, foot = self.C, self.M, self.plan, self.foot
         first_free = self.landed(t) + 1 if self.auto else len(plan)
         if self.auto and 0 <= self._prev_first_free < first_free:
@@ -294,7 +304,7 @@ class ISMPC:
             q[:C] -= 2.0 * self.zmp_weight * centres[:, 0]
             q[C : 2 * C] -= 2.0 * self.zmp_weight * centres[:, 1]
         if M:
-            self._kinematic_rows(first_free, Ad, lo, hi, q)
+            self._kinematic_rows(first_free, Ad, lo, hi, q, offset)
         a_vals = Ad[self._rows, self._cols]
         if self._A_vals is None or not np.array_equal(a_vals, self._A_vals):
             self._solver.update(A=self._csc(a_vals))
@@ -325,7 +335,13 @@ class ISMPC:
         )
 
     def _kinematic_rows(
-        self, first_free: int, Ad: FloatArray, lo: FloatArray, hi: FloatArray, q: FloatArray
+        self,
+        first_free: int,
+        Ad: FloatArray,
+        lo: FloatArray,
+        hi: FloatArray,
+        q: FloatArray,
+        offset: FloatArray,
     ) -> None:
         C, M, plan, lim = self.C, self.M, self.plan, self.plan.limits
         for m in range(M):
@@ -335,8 +351,8 @@ class ISMPC:
                 for r in rows:
                     lo[r], hi[r] = -1e20, 1e20
                 continue
-            q[2 * C + m] = -2 * self.beta * self.candidates[j, 0]
-            q[2 * C + M + m] = -2 * self.beta * self.candidates[j, 1]
+            q[2 * C + m] = -2 * self.beta * (self.candidates[j, 0] + offset[0])
+            q[2 * C + M + m] = -2 * self.beta * (self.candidates[j, 1] + offset[1])
             th = plan.poses[j - 1, 2]
             sign = 1.0 if plan.sides[j] == LEFT else -1.0
             dirs = (

@@ -57,6 +57,9 @@ SOLE_MARGIN = (0.02, 0.01)
 centre of pressure stay: the tracker can only realize a ZMP the plan keeps within its
 reach, and the margin keeps the measured ZMP inside the planned rectangle."""
 
+STEP_DEAD_BAND = 0.01
+"""Capture-point errors below this (m) are the tracker's business, not the footsteps'."""
+
 STABILITY_SLACK = 1e6
 """Weight of the soft stability constraint when the generator is re-solved from the measured
 state: a real robot's state does not follow the LIP exactly, and with the hard constraint
@@ -89,6 +92,10 @@ class WalkConfig:
     state the generator is re-solved from each tick. With the dynamic tracker the measured
     state also enters through the tracker's feedback on the CoM error."""
     qp_method: str = "admm"
+    step_feedback: float = 1.0
+    """With ``auto_footsteps``: gain from the measured capture-point error (measured minus
+    planned DCM, beyond a 1 cm dead band) to the offset of the candidate footsteps, so the
+    steps follow a push (0: the footsteps ignore the measured state)."""
 
     def __post_init__(self) -> None:
         if self.method not in METHODS:
@@ -205,13 +212,18 @@ class _Generator:
         fb = self.cfg.state_feedback
         if self.mpc is not None:
             state = self.own + fb * (measured - self.own)
+            offset = None
+            if self.cfg.auto_footsteps and self.cfg.step_feedback > 0:
+                err = (measured[:, 0] - state[:, 0]) + (measured[:, 1] - state[:, 1]) / self.eta
+                err = np.sign(err) * np.maximum(np.abs(err) - STEP_DEAD_BAND, 0.0)
+                offset = self.cfg.step_feedback * err
             t0 = time.perf_counter()
-            res = self.mpc.solve(t, np.column_stack([state, self.zmp]))
+            res = self.mpc.solve(t, np.column_stack([state, self.zmp]), offset)
             if res.status != "solved" and fb > 0:
                 # The measured state left the region the stability constraint can hold:
                 # keep walking on the generator's own state.
                 state = self.own
-                res = self.mpc.solve(t, np.column_stack([state, self.zmp]))
+                res = self.mpc.solve(t, np.column_stack([state, self.zmp]), offset)
             solve_us = (time.perf_counter() - t0) * 1e6 if fb > 0 else res.solve_time_us
             self.zmp_plan = self.zmp.copy()
             acc = self.eta**2 * (state[:, 0] - self.zmp)
