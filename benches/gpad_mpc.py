@@ -6,7 +6,7 @@ every QP solved from scratch). ferroqp is also timed warm through its own API (o
 update(q, bounds) then solve, warm-started from the previous solve), and with each
 ``gpad_form`` / ``gpad_precondition`` choice to back the defaults.
 
-    .venv/bin/python benches/gpad_mpc.py --steps 30
+    .venv/bin/python benches/gpad_mpc.py --steps 30 [--families lip_ismpc afti16]
 """
 
 from __future__ import annotations
@@ -81,6 +81,7 @@ def gpad_warm(qps, **settings):
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--steps", type=int, default=30)
+    ap.add_argument("--families", nargs="+", help="family names to run (default: all)")
     args = ap.parse_args()
     print(
         "| family | n | m | "
@@ -89,6 +90,8 @@ def main() -> None:
     )
     print("|" + "---|" * (len(PEERS) + 7))
     for name, members in standard_families().items():
+        if args.families and name not in args.families:
+            continue
         for fam in members:
 
             def solve(qp):
