@@ -5,7 +5,13 @@ from __future__ import annotations
 import ferroqp
 import numpy as np
 import pytest
-from conftest import assert_close_objective, assert_close_x, clarabel_reference, random_feasible_qp
+from conftest import (
+    assert_close_objective,
+    assert_close_x,
+    clarabel_reference,
+    kkt_residuals,
+    random_feasible_qp,
+)
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -50,6 +56,32 @@ def test_agrees_with_clarabel(seed, n, m_ineq, m_eq, box, eps):
     assert sol.extras["dual_residual"] <= 1e-9
 
 
+@settings(max_examples=25, deadline=None)
+@given(
+    seed=st.integers(0, 2**31 - 1),
+    n=st.integers(3, 10),
+    m_ineq=st.integers(0, 6),
+    m_eq=st.integers(1, 3),
+    box=st.booleans(),
+)
+def test_equality_duals_agree_with_clarabel(seed, n, m_ineq, m_eq, box):
+    """The equality rows are eliminated from GPAD's dual; their multipliers are recovered.
+    Without a box and with fewer rows than variables the multipliers are unique (LICQ), so
+    they must match Clarabel's; with a box they need not, and the KKT conditions are checked."""
+    m_ineq = m_ineq if box else min(m_ineq, n - m_eq - 1)
+    qp = random_feasible_qp(np.random.default_rng(seed), n, m_ineq, m_eq, box)
+    ref = clarabel_reference(qp)
+    sol = ferroqp.solve_problem(
+        qp.qpsolvers_problem(), solver="gpad", eps_abs=1e-9, eps_rel=0.0, max_iter=1_000_000
+    )
+    assert sol.found, sol.extras["status"]
+    res = kkt_residuals(qp, sol.x, sol.y, sol.z, sol.z_box)
+    scale = 1.0 + np.max(np.abs(ref.y))
+    assert res["dual"] <= 1e-8 * scale and res["primal"] <= 1e-8, res
+    if not box:
+        np.testing.assert_allclose(sol.y, ref.y, atol=1e-5 * scale)
+
+
 def test_semidefinite_p_is_non_convex():
     qp = random_feasible_qp(np.random.default_rng(3), 6, 4, 0, True, strictly_convex=False)
     sol = ferroqp.solve_problem(qp.qpsolvers_problem(), solver="gpad")
@@ -82,6 +114,41 @@ def test_iterations_within_bound_on_condensed_mpc(seed):
         res = solver.solve()
         assert res.status == "solved"
         assert res.iterations <= bound
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_iterations_within_bound_on_condensed_mpc_with_equalities(seed):
+    """An IS-MPC-like stability row per input, Σ_k ρᵏ u_k = e(x0), small enough that the
+    inequalities have a Slater point on it: the bound exists and holds."""
+    rng = np.random.default_rng(100 + seed)
+    nx, nu, horizon = int(rng.integers(2, 7)), int(rng.integers(1, 3)), int(rng.integers(5, 25))
+    p, f, _, _, _ = condensed_mpc(rng, nx, nu, horizon)
+    n = horizon * nu
+    e_mat = np.zeros((nu, n))
+    for j in range(nu):
+        e_mat[j, j::nu] = 0.9 ** np.arange(horizon)
+    for _ in range(3):
+        x0 = 5.0 * rng.standard_normal(nx)
+        solver = ferroqp.Solver(
+            p,
+            f @ x0,
+            e_mat,
+            0.3 * np.tanh(x0[:nu]),
+            0.3 * np.tanh(x0[:nu]),
+            lb=-np.ones(n),
+            ub=np.ones(n),
+            method="gpad",
+            eps_abs=1e-6,
+            eps_rel=0.0,
+            max_iter=10**7,
+            warm_start=False,
+        )
+        bound = solver.iteration_bound(1e-6)
+        assert bound is not None
+        res = solver.solve()
+        assert res.status == "solved"
+        assert res.iterations <= bound
+        np.testing.assert_allclose(e_mat @ res.x, 0.3 * np.tanh(x0[:nu]), atol=1e-9)
 
 
 @pytest.mark.xfail(

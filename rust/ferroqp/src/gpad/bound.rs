@@ -6,12 +6,15 @@
 //!    F̂(ŷ_k) − F̂* ≤ 2L̂R̂²/(k+1)² =: δ_k (Tseng 2008; Necoara–Nesterov–Glineur, the seed's
 //!    rate). The proof uses only the descent inequality along the iterates, which the solve
 //!    checks every iteration.
-//! 2. The primal is 1-strongly convex in v = Lᵀx, so for z = z(ŷ) (the Lagrangian minimizer,
-//!    the point GPAD reports) ½‖Lᵀ(z − z*)‖² ≤ F̂(ŷ) − F̂*.
-//! 3. Hence each row's violation is at most ‖G_iL⁻ᵀ‖·√(2δ_k), and the duality gap
+//! 2. The primal is 1-strongly convex in v = Lᵀx on the affine set Ex = e of the eliminated
+//!    equalities, so for z = z(ŷ) (the Lagrangian minimizer on that set, the point GPAD
+//!    reports) ½‖Lᵀ(z − z*)‖² ≤ F̂(ŷ) − F̂*.
+//! 3. Hence each row's violation is at most ‖(I − Π)L⁻¹G_iᵀ‖·√(2δ_k) (z − z* lies along
+//!    Ex = 0), and the duality gap
 //!    |V(z) − D(ŷ)| ≤ (V(z) − V*) + (F̂(ŷ) − F̂*) ≤ 2δ_k + √L̂·Ŷ·√(2δ_k).
-//! 4. Ŷ from a Slater point z̄ (strictly inside every dualized row, margin γ̂ in scaled
-//!    units): ‖ŷ*‖₂ ≤ ‖ŷ*‖₁ ≤ (V(z̄) − V_unc)/γ̂, V_unc = −½qᵀP⁻¹q ≤ V*.
+//! 4. Ŷ from a Slater point z̄ (on Ex = e, strictly inside every dualized row, margin γ̂ in
+//!    scaled units): ‖ŷ*‖₂ ≤ ‖ŷ*‖₁ ≤ (V(z̄) − V_eq)/γ̂, V_eq ≤ V* the minimum of the
+//!    objective on Ex = e alone.
 //! 5. Restarts: every iterate satisfies ‖ŷ_k − ŷ*‖ ≤ R̂ (FISTA's iterates are convex
 //!    combinations of points within ‖ŷ₀ − ŷ*‖ of ŷ*), so a segment after a restart obeys 1.
 //!    with the same R̂. Restarts are allowed only in the first W iterations, W the bound at
@@ -63,7 +66,7 @@ pub(super) struct BoundData {
     pub radius: f64,
     /// Ŷ ≥ ‖ŷ*‖₂.
     pub dual_norm: f64,
-    /// max_i ‖G_iL⁻ᵀ‖₂ in the user's units.
+    /// max_i ‖(I − Π)L⁻¹G_iᵀ‖₂ in the user's units.
     pub row_norm: f64,
 }
 

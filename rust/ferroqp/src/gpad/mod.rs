@@ -1,13 +1,18 @@
 //! GPAD: accelerated dual gradient projection (Patrinos & Bemporad, IEEE TAC 2014; seed 004,
 //! "FAST GRADIENT PROJECTION") for dense, strictly convex QPs.
 //!
-//! P ≻ 0 is factored once, `P = L Lᵀ`; sparse input is converted to dense. Every row of
-//! `l ≤ Ax ≤ u` with a finite side and every finite variable bound is dualized with one
-//! signed multiplier (equality rows get a free one), so the dual is
-//! `min F(y) = ½‖L⁻¹(q + Gᵀy)‖² + σ(y)`, σ the support function of the bounds, and the
-//! projected gradient step is a clamp. The primal point reported is `x(y) = −P⁻¹(q + Gᵀy)`,
-//! the Lagrangian minimizer, so the dual residual is zero up to rounding; a solve stops when
-//! the primal violation and the duality gap at (x(y), y) are within tolerance.
+//! P ≻ 0 is factored once, `P = L Lᵀ`; sparse input is converted to dense. The equality rows
+//! of A (l = u), `Ex = e`, are eliminated exactly (see [`equality`]): the Lagrangian is
+//! minimized over the affine set `Ex = e`, which keeps them out of the dual. Every other row
+//! of `l ≤ Ax ≤ u` with a finite side and every finite variable bound is dualized with one
+//! signed multiplier, so the dual is `min F(y) = ½‖v(y)‖² + λ(y)ᵀe + σ(y)`, v = Lᵀx(y), σ the
+//! support function of the bounds, and the projected gradient step is a clamp. The primal
+//! point reported is x(y), the Lagrangian minimizer on `Ex = e`, and λ(y) the equality
+//! multipliers from stationarity, so the dual residual is zero up to rounding; a solve stops
+//! when the primal violation and the duality gap at (x(y), y) are within tolerance. A
+//! numerically rank-deficient E (redundant or inconsistent equalities) cannot be eliminated:
+//! its rows are then dualized with free multipliers, which finds redundant rows' solution and
+//! reports inconsistent ones as primal infeasible, but gives no iteration bound.
 //!
 //! Per iteration the method needs only `r(y) = G x(y)` at the new iterate: r is affine in y,
 //! so r at the extrapolated point, the dual objective (for the adaptive restart) and the
@@ -17,6 +22,7 @@
 //! handle it.
 
 mod bound;
+mod equality;
 mod operator;
 
 use crate::error::{Error, Result};
@@ -25,6 +31,7 @@ use crate::matrix::Matrix;
 use crate::problem::{check_start, lower_bound, upper_bound};
 use crate::{Certificate, PolishStatus, Problem, QpMethod, Settings, Solution, Status, Triangle};
 use bound::BoundData;
+use equality::Equalities;
 use operator::{DualOp, Rows};
 use std::time::Instant;
 
@@ -91,32 +98,49 @@ pub struct Gpad {
     chol: DenseCholesky,
     /// Why the method cannot run on this P (status and message), if it cannot.
     failure: Option<(Status, String)>,
+    /// How the rows of the problem were classified (a change means a new setup).
+    sets: RowSets,
+    eq: Equalities,
     rows: Rows,
     op: DualOp,
     /// Scaled bounds of the dual rows.
     lo: Vec<f64>,
     hi: Vec<f64>,
-    /// d̂ = Ĝ P⁻¹ q and c² = qᵀP⁻¹q: r(y) = −(Ĥy + d̂), ‖Lᵀx(y)‖² = −yᵀr + d̂ᵀy + c².
+    /// With x_eq the minimizer of ½xᵀPx + qᵀx on Ex = e (−P⁻¹q without equalities) and x₀ the
+    /// P-norm-smallest x on Ex = e (0 without equalities): d̂ = −Ĝx_eq, g₀ = Ĝx₀,
+    /// p₀ = x_eqᵀPx_eq, q₀ = qᵀx_eq. Then r(y) = −(Ĥy + d̂),
+    /// x(y)ᵀPx(y) = −yᵀr + (d̂ + 2g₀)ᵀy + p₀ and qᵀx(y) = q₀ − (d̂ + g₀)ᵀy.
     dhat: Vec<f64>,
-    c2: f64,
-    /// The unconstrained minimizer −P⁻¹q, a Slater-point candidate for the bound.
-    x_unc: Vec<f64>,
+    g0: Vec<f64>,
+    p0: f64,
+    q0: f64,
+    /// The objective at x₀; x₀ and x_eq are the Slater-point candidates of the bound.
+    v0: f64,
     lipschitz: f64,
     work: Work,
     primed: bool,
     setup_time: f64,
 }
 
-/// Rows of A with a finite side, and variables with a finite bound.
-fn dual_rows(problem: &Problem) -> (Vec<usize>, Vec<usize>) {
+/// Equality rows of A (finite l = u), other rows of A with a finite side, and variables with
+/// a finite bound.
+#[derive(Default, PartialEq)]
+struct RowSets {
+    eq: Vec<usize>,
+    ineq: Vec<usize>,
+    boxed: Vec<usize>,
+}
+
+fn dual_rows(problem: &Problem) -> RowSets {
     let finite = |lo: f64, hi: f64| lower_bound(lo).is_finite() || upper_bound(hi).is_finite();
-    let a_rows = (0..problem.m())
-        .filter(|&i| finite(problem.l()[i], problem.u()[i]))
-        .collect();
-    let box_vars = (0..problem.n())
+    let (l, u) = (problem.l(), problem.u());
+    let (eq, ineq) = (0..problem.m())
+        .filter(|&i| finite(l[i], u[i]))
+        .partition(|&i| l[i] == u[i]);
+    let boxed = (0..problem.n())
         .filter(|&j| finite(problem.lb()[j], problem.ub()[j]))
         .collect();
-    (a_rows, box_vars)
+    RowSets { eq, ineq, boxed }
 }
 
 /// A Cholesky pivot below this times max diag(P) means P is numerically singular.
@@ -193,16 +217,25 @@ impl Gpad {
             Err(Unusable::NotConvex(e)) => return Err(e),
             Err(Unusable::Semidefinite(msg)) => Some((Status::NonConvex, msg)),
         };
-        let (a_rows, box_vars) = if failure.is_none() {
+        let sets = if failure.is_none() {
             dual_rows(&problem)
         } else {
-            (vec![], vec![])
+            RowSets::default()
+        };
+        let (eq, a_rows) = match Equalities::new(&chol, problem.a(), sets.eq.clone()) {
+            Some(eq) => (eq, sets.ineq.clone()),
+            None => {
+                let mut all = [sets.eq.clone(), sets.ineq.clone()].concat();
+                all.sort_unstable();
+                (Equalities::none(n), all)
+            }
         };
         let (rows, op) = DualOp::new(
             &chol,
             problem.a(),
             a_rows,
-            box_vars,
+            sets.boxed.clone(),
+            &eq,
             settings.gpad_precondition,
             settings.gpad_form,
         );
@@ -212,13 +245,17 @@ impl Gpad {
             lo: vec![0.0; mg],
             hi: vec![0.0; mg],
             dhat: vec![0.0; mg],
-            c2: 0.0,
-            x_unc: vec![0.0; n],
+            g0: vec![0.0; mg],
+            p0: 0.0,
+            q0: 0.0,
+            v0: 0.0,
             lipschitz: 1.0,
             problem,
             settings,
             chol,
             failure,
+            sets,
+            eq,
             rows,
             op,
             primed: false,
@@ -260,19 +297,33 @@ impl Gpad {
         }
     }
 
-    /// d̂ and c² after a change of q.
+    /// d̂, g₀, p₀, q₀ and V(x₀) after a change of q or of the equalities' right-hand side.
     fn set_linear_term(&mut self) {
-        let mut x = self.problem.q().to_vec();
-        self.chol.solve(&mut x);
-        self.c2 = x.iter().zip(self.problem.q()).map(|(a, b)| a * b).sum();
+        let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
+        self.eq.set_rhs(self.problem.l());
         let (mut d, mut ax) = (
             std::mem::take(&mut self.dhat),
             std::mem::take(&mut self.work.ax),
         );
+        let mut x = self.problem.q().to_vec();
+        self.chol.solve_l(&mut x);
+        self.eq.minimizer(&mut x);
+        self.p0 = dot(&x, &x);
+        self.chol.solve_lt(&mut x);
+        self.q0 = dot(&x, self.problem.q());
         self.g_mul(&x, &mut ax, &mut d);
-        x.iter_mut().for_each(|v| *v = -*v);
-        self.x_unc = x;
+        d.iter_mut().for_each(|v| *v = -*v);
         self.dhat = d;
+        if self.eq.len() > 0 {
+            let mut g0 = std::mem::take(&mut self.g0);
+            x.fill(0.0);
+            self.eq.minimizer(&mut x);
+            let xpx = dot(&x, &x);
+            self.chol.solve_lt(&mut x);
+            self.v0 = 0.5 * xpx + dot(&x, self.problem.q());
+            self.g_mul(&x, &mut ax, &mut g0);
+            self.g0 = g0;
+        }
         self.work.ax = ax;
     }
 
@@ -299,7 +350,7 @@ impl Gpad {
     /// Primal violation, gap and dual objective at (x(y), y), from y and r = r(y).
     fn check(&self, y: &[f64], r: &[f64]) -> Check {
         let (mut prim, mut r_n) = (0.0f64, 0.0f64);
-        let (mut support, mut yr, mut dy) = (0.0, 0.0, 0.0);
+        let (mut support, mut yr, mut dy, mut gy) = (0.0, 0.0, 0.0, 0.0);
         for k in 0..y.len() {
             let e_inv = 1.0 / self.rows.e[k];
             let (lo, hi, ri, yk) = (self.lo[k], self.hi[k], r[k], y[k]);
@@ -312,25 +363,28 @@ impl Gpad {
             }
             yr += yk * ri;
             dy += self.dhat[k] * yk;
+            gy += self.g0[k] * yk;
         }
-        let xpx = -yr + dy + self.c2;
-        let qx = -(dy + self.c2);
+        let xpx = -yr + dy + 2.0 * gy + self.p0;
+        let qx = self.q0 - dy - gy;
         let s = &self.settings;
         Check {
             prim,
             eps_prim: s.eps_abs + s.eps_rel * r_n,
             gap: (support - yr).abs(),
             eps_gap: s.eps_abs + s.eps_rel * xpx.abs().max(qx.abs()).max(support.abs()),
-            dual_obj: 0.5 * xpx + support,
+            // F up to a constant: ½yᵀĤy + d̂ᵀy + σ(y).
+            dual_obj: 0.5 * (-yr + dy + self.p0) + support,
         }
     }
 
     /// Primal infeasibility from the dual progress δ = y − y_c since the last check (a span
     /// of iterations averages out the oscillation of the accelerated steps). An infeasible
     /// primal makes the dual unbounded, and the iterates then run off along a direction d with
-    /// Gᵀd = 0 and support σ(d) < 0 (Farkas). Costs one application of the dual Hessian H per
-    /// check. Returns the certificate in the user's units when δᵀHδ = ‖L⁻¹Gᵀδ‖² ≤ εL‖δ‖² and
-    /// σ(δ) < −ε‖δ‖∞.
+    /// Gᵀd = Eᵀμ and support σ(d) − eᵀμ < 0 (Farkas; μ = 0 without equalities). Costs one
+    /// application of the dual Hessian H per check. Returns the certificate in the user's
+    /// units (−μ on the equality rows) when δᵀHδ = ‖M̃ᵀδ‖² ≤ εL‖δ‖² and
+    /// σ(δ) − eᵀμ < −ε‖δ‖∞, where eᵀμ = g₀ᵀδ.
     fn primal_infeasibility(&mut self, eps: f64) -> Option<Certificate> {
         // δ projected onto the polar of the bounds' recession cone (as OSQP does): a row with
         // no upper side cannot push δ up, one with no lower side cannot push it down. The
@@ -357,6 +411,7 @@ impl Gpad {
             } else if dk < 0.0 {
                 support += self.lo[k] * dk;
             }
+            support -= self.g0[k] * dk;
         }
         self.op.mul(&mut self.chol, &d, &mut hd);
         let curv: f64 = d.iter().zip(&hd).map(|(a, b)| a * b).sum();
@@ -372,6 +427,17 @@ impl Gpad {
             }
             for (k, &j) in self.rows.box_vars.iter().enumerate() {
                 y_box[j] = self.rows.e[ma + k] * d[ma + k] / norm;
+            }
+            if self.eq.len() > 0 {
+                let mut s = vec![0.0; n];
+                self.problem.a().mul_t_vec(&y, &mut s);
+                s.iter_mut().zip(&y_box).for_each(|(a, b)| *a += b);
+                self.chol.solve_l(&mut s);
+                let mut mu = vec![0.0; self.eq.len()];
+                self.eq.coefficients(&s, &mut mu);
+                for (&i, mu) in self.eq.rows.iter().zip(&mu) {
+                    y[i] = -mu;
+                }
             }
             Some(Certificate::PrimalInfeasible { y, y_box })
         };
@@ -394,13 +460,12 @@ impl Gpad {
     }
 
     /// Data of the iteration bound for the start the next solve uses; `None` without a
-    /// Slater point (equality rows, or neither 0 nor the unconstrained minimizer strictly
-    /// inside every dualized row).
+    /// Slater point: neither x₀ nor x_eq (on Ex = e) strictly inside every dualized row,
+    /// which is always the case with equality rows that could not be eliminated.
     fn bound_data(&self) -> Option<BoundData> {
         if self.failure.is_some() {
             return None;
         }
-        let n = self.problem.n();
         let mg = self.rows.len();
         if mg == 0 {
             return Some(BoundData {
@@ -410,17 +475,16 @@ impl Gpad {
                 row_norm: 0.0,
             });
         }
-        let v_unc = -0.5 * self.c2;
+        // V(x_eq) ≤ V*, since x_eq minimizes without the inequalities.
+        let v_lower = 0.5 * self.p0 + self.q0;
         let mut best = f64::INFINITY;
-        let (mut r, mut ax, mut px) = (vec![0.0; mg], vec![0.0; self.problem.m()], vec![0.0; n]);
-        for cand in [&vec![0.0; n], &self.x_unc] {
-            self.g_mul(cand, &mut ax, &mut r);
+        let cands = [(&self.g0, self.v0, 1.0), (&self.dhat, v_lower, -1.0)];
+        for (r, v, sign) in cands {
             let margin = (0..mg)
-                .map(|k| (self.hi[k] - r[k]).min(r[k] - self.lo[k]))
+                .map(|k| (self.hi[k] - sign * r[k]).min(sign * r[k] - self.lo[k]))
                 .fold(f64::INFINITY, f64::min);
             if margin > 0.0 {
-                let gap = (self.problem.objective(cand, &mut px) - v_unc).max(0.0);
-                best = best.min(gap / margin);
+                best = best.min((v - v_lower).max(0.0) / margin);
             }
         }
         if !best.is_finite() {
@@ -450,8 +514,9 @@ impl Gpad {
             .unwrap_or(usize::MAX)
     }
 
-    /// After new bounds: redo the setup if a row or variable gains its first finite side,
-    /// else rescale the bounds and project the duals.
+    /// After new bounds: redo the setup if a row or variable gains its first finite side or a
+    /// row becomes or stops being an equality, else rescale the bounds and project the duals
+    /// (and with equalities, move x_eq and x₀ to the new right-hand side).
     fn bounds_changed(&mut self) -> Result<()> {
         if !self.same_rows() {
             return self.rebuild();
@@ -459,11 +524,14 @@ impl Gpad {
         if self.failure.is_none() {
             self.scale_bounds();
             self.project_dual();
+            if self.eq.len() > 0 {
+                self.set_linear_term();
+            }
         }
         Ok(())
     }
 
-    /// x(y) = −P⁻¹(q + Gᵀy) and the duals in the user's units.
+    /// x(y) = L⁻ᵀv(y), the duals in the user's units and λ(y) on the equality rows.
     fn primal_dual(&mut self) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
         let (n, m) = (self.problem.n(), self.problem.m());
         let mut y = vec![0.0; m];
@@ -478,9 +546,16 @@ impl Gpad {
         let x = &mut self.work.x;
         self.problem.a().mul_t_vec(&y, x);
         for j in 0..n {
-            x[j] = -(x[j] + y_box[j] + self.problem.q()[j]);
+            x[j] += y_box[j] + self.problem.q()[j];
         }
-        self.chol.solve(x);
+        self.chol.solve_l(x);
+        self.eq.minimizer(x);
+        self.chol.solve_lt(x);
+        let mut lambda = vec![0.0; self.eq.len()];
+        self.eq.multipliers(&mut lambda);
+        for (&i, l) in self.eq.rows.iter().zip(lambda) {
+            y[i] = l;
+        }
         (x.clone(), y, y_box)
     }
 
@@ -616,8 +691,7 @@ impl Gpad {
     }
 
     fn same_rows(&self) -> bool {
-        let (a_rows, box_vars) = dual_rows(&self.problem);
-        self.failure.is_some() || (a_rows == self.rows.a_rows && box_vars == self.rows.box_vars)
+        self.failure.is_some() || dual_rows(&self.problem) == self.sets
     }
 }
 
@@ -646,7 +720,7 @@ impl QpMethod for Gpad {
         Ok(())
     }
 
-    /// New linear cost: one solve with P and one product with G.
+    /// New linear cost: one solve with P and one product with G (two with equalities).
     fn update_q(&mut self, q: &[f64]) -> Result<()> {
         self.problem.set_q(q)?;
         if self.failure.is_none() {
@@ -655,7 +729,8 @@ impl QpMethod for Gpad {
         Ok(())
     }
 
-    /// New constraint bounds; the setup is redone only if a row gains its first finite side.
+    /// New constraint bounds; the setup is redone only if a row gains its first finite side
+    /// or changes between equality and inequality.
     fn update_bounds(&mut self, l: Option<&[f64]>, u: Option<&[f64]>) -> Result<()> {
         self.problem.set_constraint_bounds(l, u)?;
         self.bounds_changed()
@@ -679,7 +754,8 @@ impl QpMethod for Gpad {
         self.rebuild()
     }
 
-    /// Warm start in the user's units. `y` gives the duals of the rows of A; the duals of
+    /// Warm start in the user's units. `y` gives the duals of the rows of A (those of
+    /// eliminated equality rows follow from the others and are not read); the duals of
     /// the variable bounds come from stationarity at `x` (y_box = −(Px + q + Aᵀy), kept where
     /// x is at the bound its sign points to) when `x` is given, and are kept from the previous solve otherwise.
     fn warm_start(&mut self, x: Option<&[f64]>, y: Option<&[f64]>) -> Result<()> {
@@ -831,7 +907,8 @@ impl QpMethod for Gpad {
     }
 
     /// Iterations the next `solve()` needs at most when `eps_abs ≥ eps` (see [`bound`]):
-    /// `None` without a Slater point, with equality rows, or when P is not positive definite.
+    /// `None` without a Slater point (of the inequalities on Ex = e), with rank-deficient
+    /// equality rows, or when P is not positive definite.
     fn iteration_bound(&self, eps: f64) -> Option<usize> {
         let d = self.bound_data()?;
         let k = bound::iterations(&d, eps)?;

@@ -1,13 +1,17 @@
-//! The dualized rows and the dual Hessian `Ĥ = Ĝ P⁻¹ Ĝᵀ = M̂ M̂ᵀ`, with `P = L Lᵀ` and
-//! `M̂ = Ĝ L⁻ᵀ`. `Ĝ = E G` stacks the rows of A that have a finite bound and one unit row per
-//! variable with a finite bound; `E` is the Jacobi scaling that gives `Ĥ` a unit diagonal.
+//! The dualized rows and the dual Hessian `Ĥ = M̃ M̃ᵀ`, with `P = L Lᵀ`, `M̂ = Ĝ L⁻ᵀ` and
+//! `M̃ = M̂ (I − Π)`, Π the projector that eliminates the equality rows (see [`super::equality`];
+//! Π = 0 without them, and then `Ĥ = Ĝ P⁻¹ Ĝᵀ`). `Ĝ = E G` stacks the inequality rows of A that
+//! have a finite bound and one unit row per variable with a finite bound; `E` is the Jacobi
+//! scaling that gives `Ĥ` a unit diagonal.
 //!
 //! Three ways to apply `Ĥ`, chosen by `gpad_form` (see [`Form::pick`]):
 //! - `Hessian`: form `Ĥ` once (mg×mg) and do one product per iteration;
 //! - `Factor`: keep `M̂` (mg×n) and do `M̂ (M̂ᵀ y)`, never forming `Ĥ`;
 //! - `FactorTri`: as `Factor` for the rows of A, while the bound rows, whose block of `M̂` is
-//!   `E_b L⁻ᵀ`, are applied by two triangular solves with `L` and stored nowhere.
+//!   `E_b L⁻ᵀ`, are applied by two triangular solves with `L` and stored nowhere (so Π is
+//!   applied to a vector per product, 4·n·me flops, rather than to stored columns).
 
+use super::equality::{project, Equalities};
 use crate::linalg::DenseCholesky;
 use crate::matrix::Matrix;
 use faer::linalg::matmul::matmul;
@@ -59,7 +63,8 @@ pub(super) struct Rows {
     pub box_vars: Vec<usize>,
     /// Jacobi scale of each dual row (1 when preconditioning is off or the row is zero).
     pub e: Vec<f64>,
-    /// `‖G_i L⁻ᵀ‖₂` in the user's units: how much row i moves per unit of `‖Lᵀ Δx‖`.
+    /// `‖(I − Π) L⁻¹ G_iᵀ‖₂` in the user's units: how much row i moves per unit of `‖Lᵀ Δx‖`
+    /// for Δx along the equalities.
     pub norm: Vec<f64>,
 }
 
@@ -76,9 +81,39 @@ pub(super) struct DualOp {
     /// Jacobi scales of the bound rows (FactorTri).
     e_box: Vec<f64>,
     box_vars: Vec<usize>,
+    /// Basis of the eliminated directions (FactorTri only; n × 0 otherwise) and its scratch.
+    proj: Mat<f64>,
+    pc: Vec<f64>,
     n: usize,
     t: Vec<f64>,
     t2: Vec<f64>,
+}
+
+/// Writes `Aᵀ` restricted to `rows` into the first `rows.len()` columns of `out` (n × ·,
+/// zeroed by the caller).
+pub(super) fn gather_rows_t(a: &Matrix, rows: &[usize], mut out: MatMut<'_, f64>) {
+    match a {
+        Matrix::Dense(d) => {
+            for (k, &i) in rows.iter().enumerate() {
+                for (j, &v) in d.row(i).iter().enumerate() {
+                    out[(j, k)] = v;
+                }
+            }
+        }
+        Matrix::Sparse(s) => {
+            let mut pos = vec![usize::MAX; s.nrows()];
+            for (k, &i) in rows.iter().enumerate() {
+                pos[i] = k;
+            }
+            for j in 0..out.nrows() {
+                for (i, v) in s.col(j) {
+                    if pos[i] != usize::MAX {
+                        out[(j, pos[i])] = v;
+                    }
+                }
+            }
+        }
+    }
 }
 
 fn col(v: &[f64]) -> MatRef<'_, f64> {
@@ -91,44 +126,29 @@ fn col_mut(v: &mut [f64]) -> MatMut<'_, f64> {
 }
 
 impl DualOp {
-    /// Builds the rows, their scaling and the chosen form from a factored `P`.
+    /// Builds the rows, their scaling and the chosen form from a factored `P` and the
+    /// eliminated equalities.
     pub fn new(
         chol: &DenseCholesky,
         a: &Matrix,
         a_rows: Vec<usize>,
         box_vars: Vec<usize>,
+        eq: &Equalities,
         precondition: bool,
         form_setting: usize,
     ) -> (Rows, DualOp) {
         let n = chol.dim();
         let (m, nb) = (a_rows.len(), box_vars.len());
         let mg = m + nb;
-        // Gᵀ (n × mg), then Mᵀ = L⁻¹ Gᵀ by one blocked triangular solve.
+        // Gᵀ (n × mg), then M̂ᵀ = L⁻¹ Gᵀ by one blocked triangular solve, then M̃ᵀ = (I − Π) M̂ᵀ
+        // once here, so that the equalities cost nothing per iteration.
         let mut mt = Mat::<f64>::zeros(n, mg);
-        match a {
-            Matrix::Dense(d) => {
-                for (k, &i) in a_rows.iter().enumerate() {
-                    mt.col_as_slice_mut(k).copy_from_slice(d.row(i));
-                }
-            }
-            Matrix::Sparse(s) => {
-                let mut pos = vec![usize::MAX; s.nrows()];
-                for (k, &i) in a_rows.iter().enumerate() {
-                    pos[i] = k;
-                }
-                for j in 0..n {
-                    for (i, v) in s.col(j) {
-                        if pos[i] != usize::MAX {
-                            mt[(j, pos[i])] = v;
-                        }
-                    }
-                }
-            }
-        }
+        gather_rows_t(a, &a_rows, mt.as_mut());
         for (k, &j) in box_vars.iter().enumerate() {
             mt[(j, m + k)] = 1.0;
         }
         solve_lower_triangular_in_place(chol.factor_l(), mt.as_mut(), Par::Seq);
+        eq.project_cols(&mut mt);
         let norm: Vec<f64> = (0..mg)
             .map(|k| mt.col_as_slice(k).iter().map(|v| v * v).sum::<f64>().sqrt())
             .collect();
@@ -164,11 +184,18 @@ impl DualOp {
             Form::FactorTri => mt.subcols(0, m).to_owned(),
         };
         let e_box = e[m..].to_vec();
+        let proj = if form == Form::FactorTri {
+            eq.basis().clone()
+        } else {
+            Mat::zeros(n, 0)
+        };
         let op = DualOp {
             form,
             mat,
             e_box,
             box_vars: box_vars.clone(),
+            pc: vec![0.0; proj.ncols()],
+            proj,
             n,
             t: vec![0.0; n],
             t2: vec![0.0; n],
@@ -215,7 +242,7 @@ impl DualOp {
             }
             Form::FactorTri => {
                 let m = self.mat.ncols();
-                // t = M̂_Aᵀ y_A + L⁻¹ S_bᵀ E_b y_b
+                // t = (I − Π)(M̃_Aᵀ y_A + L⁻¹ S_bᵀ E_b y_b)
                 self.t2.fill(0.0);
                 for (k, &j) in self.box_vars.iter().enumerate() {
                     self.t2[j] = self.e_box[k] * y[m + k];
@@ -230,7 +257,8 @@ impl DualOp {
                     1.0,
                     Par::Seq,
                 );
-                // out_A = M̂_A t, out_b = E_b S_b L⁻ᵀ t
+                project(&self.proj, &mut self.t, &mut self.pc);
+                // out_A = M̃_A t, out_b = E_b S_b L⁻ᵀ t
                 matmul(
                     col_mut(&mut out[..m]),
                     Accum::Replace,

@@ -40,8 +40,8 @@ fn analytic_inequality_dense_sparse_and_every_form() {
 }
 
 #[test]
-fn equality_rows_get_free_multipliers() {
-    // min ½‖x‖² s.t. x₁ + 2x₂ + 3x₃ = 14: x = (1, 2, 3), y = −1.
+fn equality_rows_are_eliminated() {
+    // min ½‖x‖² s.t. x₁ + 2x₂ + 3x₃ = 14: x = (1, 2, 3), y = −1, no dual row left.
     let pr = Problem::new(dense(3, 3, &eye(3)), Triangle::Full, vec![0.0; 3])
         .unwrap()
         .with_constraints(
@@ -51,12 +51,11 @@ fn equality_rows_get_free_multipliers() {
         )
         .unwrap();
     let mut g = Gpad::new(pr, tight()).unwrap();
+    assert_eq!(g.iteration_bound(1e-6), Some(0));
     let sol = g.solve();
-    assert_eq!(sol.status, Status::Solved);
-    close(&sol.x, &[1.0, 2.0, 3.0], 1e-8);
-    close(&sol.y, &[-1.0], 1e-8);
-    // No Slater point with an equality row.
-    assert_eq!(g.iteration_bound(1e-6), None);
+    assert_eq!((sol.status, sol.iterations), (Status::Solved, 0));
+    close(&sol.x, &[1.0, 2.0, 3.0], 1e-12);
+    close(&sol.y, &[-1.0], 1e-12);
 }
 
 #[test]
@@ -140,6 +139,162 @@ fn random_boxed(n: usize, m: usize, seed: u64) -> Problem {
         .unwrap()
         .with_bounds(Some(vec![-0.5; n]), Some(vec![0.5; n]))
         .unwrap()
+}
+
+/// `random_boxed` with `me` equality rows `E x = E x̄` appended, x̄ small: x̄ is a Slater
+/// point of the inequalities on Ex = e.
+fn random_with_equalities(n: usize, m: usize, me: usize, seed: u64) -> Problem {
+    let base = random_boxed(n, m, seed);
+    let mut state = seed ^ 0x9e37_79b9_7f4a_7c15;
+    let mut rnd = || {
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((state >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+    };
+    let Matrix::Dense(a) = base.a() else {
+        unreachable!()
+    };
+    let xbar: Vec<f64> = (0..n).map(|_| 0.02 * rnd()).collect();
+    let mut rows: Vec<f64> = (0..m).flat_map(|i| a.row(i).to_vec()).collect();
+    let (mut l, mut u) = (base.l().to_vec(), base.u().to_vec());
+    for _ in 0..me {
+        let row: Vec<f64> = (0..n).map(|_| rnd()).collect();
+        let e: f64 = row.iter().zip(&xbar).map(|(a, b)| a * b).sum();
+        rows.extend(row);
+        l.push(e);
+        u.push(e);
+    }
+    let Matrix::Dense(p) = base.p() else {
+        unreachable!()
+    };
+    let p: Vec<f64> = (0..n)
+        .flat_map(|i| (0..n).map(move |j| p.get(i, j)))
+        .collect();
+    Problem::new(dense(n, n, &p), Triangle::Full, base.q().to_vec())
+        .unwrap()
+        .with_constraints(dense(m + me, n, &rows), Some(l), Some(u))
+        .unwrap()
+        .with_bounds(Some(vec![-0.5; n]), Some(vec![0.5; n]))
+        .unwrap()
+}
+
+fn reference(pr: Problem) -> Solution {
+    let s = Settings {
+        eps_abs: 1e-12,
+        eps_rel: 0.0,
+        ..Default::default()
+    };
+    let sol = crate::nnls::Nnls::new(pr, s).unwrap().solve();
+    assert_eq!(sol.status, Status::Solved);
+    sol
+}
+
+#[test]
+fn equalities_agree_with_nnls_in_every_form_and_bound_holds() {
+    for seed in 0..6 {
+        let ref_sol = reference(random_with_equalities(12, 6, 2, seed));
+        for form in 1..=3 {
+            let s = Settings {
+                eps_abs: 1e-7,
+                eps_rel: 0.0,
+                max_iter: 1_000_000,
+                gpad_form: form,
+                ..Default::default()
+            };
+            let mut g = Gpad::new(random_with_equalities(12, 6, 2, seed), s).unwrap();
+            assert_eq!(g.eq.len(), 2);
+            let bound = g.iteration_bound(1e-7).expect("a Slater point on Ex = e");
+            let sol = g.solve();
+            assert_eq!(sol.status, Status::Solved, "seed {seed} form {form}");
+            assert!(sol.message.is_none());
+            assert!(sol.iterations <= bound, "{} > {bound}", sol.iterations);
+            close(&sol.x, &ref_sol.x, 1e-4);
+            // λ on the equality rows (the last two) as well as the inequality duals.
+            close(&sol.y, &ref_sol.y, 1e-3);
+            close(&sol.y_box, &ref_sol.y_box, 1e-3);
+            assert!(sol.dual_res <= 1e-10 && sol.prim_res <= 1e-7, "{sol:?}");
+        }
+    }
+}
+
+#[test]
+fn equality_right_hand_side_updates() {
+    let mut g = Gpad::new(random_with_equalities(10, 5, 2, 4), tight()).unwrap();
+    assert_eq!(g.solve().status, Status::Solved);
+    let (l, u) = (g.problem.l().to_vec(), g.problem.u().to_vec());
+    let (mut l2, mut u2) = (l.clone(), u.clone());
+    l2[5] += 0.05;
+    u2[5] += 0.05;
+    l2[0] = -0.8;
+    g.update_bounds(Some(&l2), Some(&u2)).unwrap();
+    assert_eq!(g.eq.len(), 2, "no new setup");
+    let upd = g.solve();
+    let mut pr = random_with_equalities(10, 5, 2, 4);
+    pr.set_constraint_bounds(Some(&l2), Some(&u2)).unwrap();
+    let fresh = reference(pr);
+    assert_eq!(upd.status, Status::Solved);
+    close(&upd.x, &fresh.x, 1e-7);
+    close(&upd.y, &fresh.y, 1e-6);
+    // A row that stops being an equality redoes the setup.
+    l2[6] -= 1.0;
+    g.update_bounds(Some(&l2), None).unwrap();
+    assert_eq!(g.eq.len(), 1);
+    assert_eq!(g.solve().status, Status::Solved);
+}
+
+/// min ½‖x‖² s.t. x₁ + x₂ = 2, and the same row again with right-hand side `b`.
+fn duplicated_equality(b: f64) -> Problem {
+    Problem::new(dense(2, 2, &eye(2)), Triangle::Full, vec![0.0; 2])
+        .unwrap()
+        .with_constraints(
+            dense(2, 2, &[1.0, 1.0, 1.0, 1.0]),
+            Some(vec![2.0, b]),
+            Some(vec![2.0, b]),
+        )
+        .unwrap()
+}
+
+#[test]
+fn rank_deficient_equalities_are_dualized() {
+    // Redundant: solved with free multipliers that sum to the single row's −1.
+    let mut g = Gpad::new(duplicated_equality(2.0), tight()).unwrap();
+    assert_eq!(g.eq.len(), 0);
+    assert_eq!(g.iteration_bound(1e-6), None);
+    let sol = g.solve();
+    assert_eq!(sol.status, Status::Solved);
+    close(&sol.x, &[1.0, 1.0], 1e-8);
+    assert!((sol.y[0] + sol.y[1] + 1.0).abs() < 1e-8, "{:?}", sol.y);
+    // Inconsistent: primal infeasible.
+    let sol = Gpad::new(duplicated_equality(3.0), Settings::default())
+        .unwrap()
+        .solve();
+    assert_eq!(sol.status, Status::PrimalInfeasible);
+}
+
+#[test]
+fn infeasible_with_eliminated_equality_has_a_certificate() {
+    // x₁ + x₂ = 3 with 0 ≤ x ≤ 1.
+    let pr = Problem::new(dense(2, 2, &eye(2)), Triangle::Full, vec![0.0; 2])
+        .unwrap()
+        .with_constraints(dense(1, 2, &[1.0, 1.0]), Some(vec![3.0]), Some(vec![3.0]))
+        .unwrap()
+        .with_bounds(Some(vec![0.0, 0.0]), Some(vec![1.0, 1.0]))
+        .unwrap();
+    let mut g = Gpad::new(pr, Settings::default()).unwrap();
+    assert_eq!(g.eq.len(), 1);
+    let sol = g.solve();
+    assert_eq!(sol.status, Status::PrimalInfeasible);
+    let Some(crate::Certificate::PrimalInfeasible { y, y_box }) = sol.certificate else {
+        panic!("no certificate")
+    };
+    // Aᵀy + y_box ≈ 0 and the support 3y + Σ max(y_box, 0) < 0.
+    assert!(
+        (y[0] + y_box[0]).abs() < 1e-3 && (y[0] + y_box[1]).abs() < 1e-3,
+        "{y:?} {y_box:?}"
+    );
+    let support = 3.0 * y[0] + y_box.iter().map(|v| v.max(0.0)).sum::<f64>();
+    assert!(support < 0.0, "{support}");
 }
 
 #[test]
