@@ -40,8 +40,27 @@ fn analytic_inequality_dense_sparse_and_every_form() {
 }
 
 #[test]
-fn equality_rows_are_eliminated() {
-    // min ½‖x‖² s.t. x₁ + 2x₂ + 3x₃ = 14: x = (1, 2, 3), y = −1, no dual row left.
+fn equality_rows_are_eliminated_dense_and_sparse() {
+    // min ½‖x‖² s.t. x₁ + 2x₂ + 3x₃ = 14, x₁ ≤ 0: x = (0, 28/13, 42/13), y = (14/13, −14/13).
+    for mk in [dense, sparse] {
+        let pr = Problem::new(mk(3, 3, &eye(3)), Triangle::Full, vec![0.0; 3])
+            .unwrap()
+            .with_constraints(
+                mk(2, 3, &[1.0, 2.0, 3.0, 1.0, 0.0, 0.0]),
+                Some(vec![14.0, f64::NEG_INFINITY]),
+                Some(vec![14.0, 0.0]),
+            )
+            .unwrap();
+        let mut g = Gpad::new(pr, tight()).unwrap();
+        assert_eq!((g.eq.len(), g.rows.len()), (1, 1));
+        // x₀ = x_eq = (1, 2, 3) violates x₁ ≤ 0: no Slater candidate, though one exists.
+        assert_eq!(g.iteration_bound(1e-9), None);
+        let sol = g.solve();
+        assert_eq!(sol.status, Status::Solved);
+        close(&sol.x, &[0.0, 28.0 / 13.0, 42.0 / 13.0], 1e-8);
+        close(&sol.y, &[-14.0 / 13.0, 14.0 / 13.0], 1e-8);
+    }
+    // Equality rows alone leave no dual row: no iteration.
     let pr = Problem::new(dense(3, 3, &eye(3)), Triangle::Full, vec![0.0; 3])
         .unwrap()
         .with_constraints(
