@@ -154,6 +154,8 @@ class Solver:
         """A-priori bound on the iterations needed to reach accuracy ``eps``.
 
         Only methods with a complexity certificate (``"gpad"``) have one; the others return
-        None. The observed iteration count never exceeds the bound.
+        None. GPAD also returns None when its Slater-point candidates (the minimizers of the
+        objective and of ``xᵀPx`` on the equality rows) violate an inequality, or P is not
+        positive definite. The observed iteration count never exceeds the bound.
         """
         return self._core.iteration_bound(float(eps))
