@@ -340,6 +340,30 @@ fn ltv_with_equal_stages_matches_lti() {
     assert!(close(lti.l(), ltv.l()));
 }
 
+/// `set_model` reuses the assembly buffers (W holds the previous H): the result must not
+/// depend on what they held.
+#[test]
+fn set_model_matches_a_fresh_assembly() {
+    let mut seed = 200;
+    for delta_u in [false, true] {
+        for n_u in [6, 3] {
+            for terminal in 0..3 {
+                for soft in [false, true] {
+                    seed += 2;
+                    let first = make_case(seed, true, delta_u, n_u, terminal, soft);
+                    let second = make_case(seed + 1, true, delta_u, n_u, terminal, soft);
+                    let design = first.design.clone();
+                    let mut c = Condensed::new(first.model.clone(), design.clone()).unwrap();
+                    c.set_model(second.model.clone()).unwrap();
+                    let fresh = Condensed::new(second.model.clone(), design).unwrap();
+                    assert_eq!(c.hessian(), fresh.hessian());
+                    assert_eq!(c.constraint_matrix(), fresh.constraint_matrix());
+                }
+            }
+        }
+    }
+}
+
 #[allow(clippy::too_many_arguments)]
 fn riccati_residual(
     a: &[f64],
