@@ -4,6 +4,7 @@
 //!
 //!     cargo bench -p ferroqp --bench methods
 
+#[allow(dead_code)] // shared with the condensing target, which uses the MPC models
 mod problems;
 
 use criterion::{criterion_group, criterion_main, BatchSize, BenchmarkId, Criterion};

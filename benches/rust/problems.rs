@@ -1,6 +1,8 @@
 //! Problem families for the criterion benches, built deterministically in Rust (a small
-//! xorshift generator keeps them independent of any crate's random streams).
+//! xorshift generator keeps them independent of any crate's random streams). Shared by the
+//! bench targets; each uses only its part.
 
+use ferroqp::mpc::{Design, Dims, Model};
 use ferroqp::{CscMatrix, DenseMatrix, Matrix, Problem, Triangle};
 
 pub struct Rng(u64);
@@ -174,4 +176,69 @@ pub fn maros_meszaros_small() -> Vec<(String, Problem)> {
     .into_iter()
     .map(|(n, p)| (n.to_string(), p.expect("valid problem")))
     .collect()
+}
+
+/// AFTI-16 (`ferroqp.mpc.models.afti16()`: ZOH at 0.05 s), row-major A (4×4), B (4×2), and
+/// C (2×4, attack and pitch angles).
+#[rustfmt::skip]
+const AFTI16: ([f64; 16], [f64; 8], [f64; 8]) = (
+    [
+        0.9992524461753275, -3.008304833160842, -0.1130655148206974, -1.6080967549390717,
+        -4.703043419674828e-06, 0.986205051289605, 0.04782235649680124, 3.8500630314945885e-06,
+        3.7028180919606205e-06, 2.083288347225292, 1.0089171343741608, -4.36160436869331e-06,
+        1.3556301263724962e-07, 0.05258132814781934, 0.04979443282351843, 0.9999999156086297,
+    ],
+    [
+        -0.08044906294603184, -0.6347076932337965, -0.02913532680334139, -0.014275595879944224,
+        -0.867885088039223, -0.0917266294416549, -0.021591283821969832, -0.0021812586115374567,
+    ],
+    [0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0],
+);
+
+/// A condensed-MPC benchmark model with `stages` stages (1: LTI): AFTI-16 when `nx` = 4
+/// and `nu` = 2, else a random contractive plant; two outputs. LTV stages perturb the LTI
+/// matrices by 1 %, as a linearization along a trajectory would.
+pub fn mpc_model(nx: usize, nu: usize, stages: usize, seed: u64) -> Model {
+    let ny = 2;
+    let mut r = Rng::new(seed);
+    let (a, b, c) = if (nx, nu) == (4, 2) {
+        (AFTI16.0.to_vec(), AFTI16.1.to_vec(), AFTI16.2.to_vec())
+    } else {
+        let mut a: Vec<f64> = (0..nx * nx).map(|_| r.next()).collect();
+        // Row sums of |A| at most 0.98: no overflow over long horizons.
+        let norm = (0..nx)
+            .map(|i| a[i * nx..(i + 1) * nx].iter().map(|v| v.abs()).sum::<f64>())
+            .fold(0.0, f64::max);
+        a.iter_mut().for_each(|v| *v *= 0.98 / norm);
+        let b = (0..nx * nu).map(|_| r.next()).collect();
+        let c = (0..ny * nx).map(|_| r.next()).collect();
+        (a, b, c)
+    };
+    let mut stack = |m: &[f64]| -> Vec<f64> {
+        (0..stages)
+            .flat_map(|_| m.to_vec())
+            .map(|v| {
+                if stages > 1 {
+                    v * (1.0 + 0.01 * r.next())
+                } else {
+                    v
+                }
+            })
+            .collect()
+    };
+    let (a, b, c) = (stack(&a), stack(&b), stack(&c));
+    let dims = Dims { nx, nu, ny, nv: 0 };
+    Model::new(dims, stages, a, b, c, Vec::new(), Vec::new()).expect("valid model")
+}
+
+/// The benchmark design over horizon `n` (as in `benches/mpc_assembly.py`): unit output
+/// weight, input weight 0.1, N_u = N, both outputs bounded at every step.
+pub fn mpc_design(nu: usize, n: usize) -> Design {
+    let mut d = Design::new(n, vec![1.0, 0.0, 0.0, 1.0]);
+    d.r = (0..nu * nu)
+        .map(|i| if i % (nu + 1) == 0 { 0.1 } else { 0.0 })
+        .collect();
+    d.y_min = vec![-1.0; 2];
+    d.y_max = vec![1.0; 2];
+    d
 }
