@@ -7,17 +7,21 @@
 //! recomputes them from a forward simulation of the free response and one adjoint sweep,
 //! O(N·nx²) and without allocating.
 //!
-//! Assembly (on construction, and on every [`Condensed::set_model`] for LTV models) uses
-//! the block recursions `S_{k+1,j} = A_k S_{k,j}` for the input-to-state blocks and the
-//! backward sweep `P_k = Q̃_k + A_kᵀ P_{k+1} A_k`, so the Hessian block `(i, j)`, `i ≤ j`, is
-//! `S_{j+1,i}ᵀ P_{j+1} B_j`: O(N²) blocks at O(nx·nu²) each instead of the O(N³) product
-//! `SᵀQ̄S`. The map from moves to inputs (blocking, or sums of increments) is applied by
+//! Assembly (on construction, and on every [`Condensed::set_model`] for LTV models) is one
+//! backward sweep `P_k = Q̃_k + A_kᵀ P_{k+1} A_k` and one forward pass over the block rows
+//! of the input-to-state map, `S_{k+1,·} = [A_k S_{k,·}, B_k]`: block row j of the
+//! Hessian's lower triangle is `(P_{j+1} B_j)ᵀ S_{j+1,·}` and the output rows of G at step
+//! k are `C_k S_{k,·}`, each one GEMM along a block row, and the upper triangle is mirrored.
+//! That is O(N²) blocks at O(nx²·nu) each (LTI: S is Toeplitz, so O(N²·nx·nu²)) instead of
+//! the O(N³) product `SᵀQ̄S`; an LTV rebuild keeps two block rows of S and allocates
+//! nothing. The map from moves to inputs (blocking, or sums of increments) is applied by
 //! aggregating block columns, O(N²) as well.
 
 use super::design::{Design, Terminal};
-use super::kernels::{add_block, add_block_t, mm, mm_acc_ld, mtm_acc, mtm_acc_ld, mtv_acc, mv_acc};
+use super::kernels::{add_block, add_block_t, mm, mm_ld, mtm_acc, mtm_ld, mtv_acc, mv_acc};
 use super::model::{Dims, Model};
 use crate::error::{Error, Result};
+use faer::Accum;
 
 /// Per-step parameters. Empty slices mean zeros (a missing `u_prev` too). `r` holds one
 /// output reference (ny), held over the horizon, or a preview `r_1, …, r_N` (N·ny); `v`
@@ -83,18 +87,7 @@ pub struct Condensed {
     q: Vec<f64>,
     l: Vec<f64>,
     u: Vec<f64>,
-    // Assembly workspace, kept so an LTV rebuild reuses it.
-    /// Block rows of the input-to-state map: row k (1..=N) is `[S_{k,0} … S_{k,k−1}]`, an
-    /// nx×(k·nu) matrix, so products run along whole rows. LTV: the rows one after the
-    /// other, row-major. LTI (Toeplitz): the single nx×(N·nu) row `[A^{N−1}B … AB B]`,
-    /// whose last k blocks are row k.
-    s: Vec<f64>,
-    w: Vec<f64>,
-    wm: Vec<f64>,
-    pk: Vec<f64>,
-    row_u: Vec<f64>,
-    /// Output sensitivities of one step (LTV) or of the whole horizon (LTI).
-    cs: Vec<f64>,
+    ws: Workspace,
     // Per-step workspace.
     xf: Vec<f64>,
     uf: Vec<f64>,
@@ -107,7 +100,36 @@ pub struct Condensed {
     tv: Vec<f64>,
 }
 
+/// Assembly workspace, kept so an LTV rebuild reuses it.
+#[derive(Debug, Clone, Default)]
+struct Workspace {
+    /// Block rows of the input-to-state map, row k (1..=N) being `[S_{k,0} … S_{k,k−1}]`
+    /// (nx×(k·nu), row stride N·nu), so products run along whole rows. LTI (Toeplitz): the
+    /// single row `[A^{N−1}B … AB B]`, whose last k blocks are row k. LTV: two rows, row k
+    /// overwriting row k−2, as the forward pass needs only rows k and k−1.
+    s: Vec<f64>,
+    /// H over the N input blocks, before the input-to-move map.
+    w: Vec<f64>,
+    /// W·M, when the moves are not the inputs.
+    wm: Vec<f64>,
+    /// P_k for k = 1..N at index k − 1.
+    pk: Vec<f64>,
+    /// P_{k+1} A_k.
+    pa: Vec<f64>,
+    /// P_{j+1} B_j.
+    pb: Vec<f64>,
+    /// Ñ_Nᵀ B_{N−1}.
+    blk: Vec<f64>,
+    /// One row over the N input blocks.
+    row_u: Vec<f64>,
+    /// Output sensitivities C_k·(block row k of S), ny×(N·nu): for LTI of the whole
+    /// Toeplitz row, for LTV of the current step.
+    cs: Vec<f64>,
+    terms: StageTerms,
+}
+
 /// Scratch for the per-stage cost terms on (x_k, u_σ(k)).
+#[derive(Debug, Clone, Default)]
 struct StageTerms {
     qt: Vec<f64>,
     nt: Vec<f64>,
@@ -169,11 +191,7 @@ impl Condensed {
             Terminal::Output => 0,
         };
         let (lb, ub) = variable_bounds(&design, dims, n);
-        let s_blocks = if model.stages() == 1 {
-            n_h
-        } else {
-            n_h * (n_h + 1) / 2
-        };
+        let s_rows = if model.stages() == 1 { 1 } else { 2 };
         let mut c = Self {
             dims,
             nz,
@@ -185,12 +203,23 @@ impl Condensed {
             q: vec![0.0; n],
             l: vec![0.0; m],
             u: vec![0.0; m],
-            s: vec![0.0; s_blocks * nx * nu],
-            w: vec![0.0; (n_h * nu).pow(2)],
-            wm: Vec::new(),
-            pk: vec![0.0; n_h * nx * nx],
-            row_u: vec![0.0; n_h * nu],
-            cs: vec![0.0; dims.ny * n_h * nu],
+            ws: Workspace {
+                s: vec![0.0; s_rows * nx * n_h * nu],
+                w: vec![0.0; (n_h * nu).pow(2)],
+                wm: Vec::new(),
+                pk: vec![0.0; n_h * nx * nx],
+                pa: vec![0.0; nx * nx],
+                pb: vec![0.0; nx * nu],
+                blk: vec![0.0; nu * nu],
+                row_u: vec![0.0; n_h * nu],
+                cs: vec![0.0; ny * n_h * nu],
+                terms: StageTerms {
+                    qt: vec![0.0; nx * nx],
+                    nt: vec![0.0; nx * nu],
+                    rt: vec![0.0; nu * nu],
+                    tmp: vec![0.0; ny * nx.max(nu)],
+                },
+            },
             xf: vec![0.0; (n_h + 1) * nx],
             uf: vec![0.0; n_h * nu],
             yf: vec![0.0; n_h * ny],
@@ -278,17 +307,6 @@ impl Condensed {
         k.min(self.design.control_horizon - 1)
     }
 
-    /// Block row k of S and its row stride.
-    fn s_row(&self, k: usize) -> (&[f64], usize) {
-        let (nx, nu, n_h) = (self.dims.nx, self.dims.nu, self.design.horizon);
-        if self.model.stages() == 1 {
-            (&self.s[(n_h - k) * nu..], n_h * nu)
-        } else {
-            let off = nx * nu * (k - 1) * k / 2;
-            (&self.s[off..off + nx * k * nu], k * nu)
-        }
-    }
-
     /// Whether the moves are the inputs themselves (u formulation, no blocking): M = I.
     fn moves_are_inputs(&self) -> bool {
         !self.design.delta_u && self.design.control_horizon == self.design.horizon
@@ -298,6 +316,10 @@ impl Condensed {
     fn to_moves(&self, src: &[f64], dst: &mut [f64]) {
         let nu = self.dims.nu;
         let (n_h, n_u) = (self.design.horizon, self.design.control_horizon);
+        if self.moves_are_inputs() {
+            dst[..n_h * nu].copy_from_slice(&src[..n_h * nu]);
+            return;
+        }
         dst[..n_u * nu].fill(0.0);
         if self.design.delta_u {
             // u_k = u(t−1) + Σ_{j ≤ min(k, N_u−1)} Δu_j: move j collects every step k ≥ j.
@@ -320,180 +342,241 @@ impl Condensed {
         }
     }
 
-    fn stage_terms(&self, k: usize, t: &mut StageTerms) {
-        let Dims { nx, nu, ny, .. } = self.dims;
+    /// Q̃_k, the weight on x_k.
+    fn state_weight(&self, k: usize, t: &mut StageTerms) {
+        let Dims { nx, ny, .. } = self.dims;
         let d = &self.design;
-        t.qt.fill(0.0);
-        t.nt.fill(0.0);
-        t.rt.fill(0.0);
         match (&d.terminal, k == d.horizon) {
             (Terminal::State(p), true) => {
                 let nxi = self.xi.len();
                 for i in 0..nx {
                     t.qt[i * nx..(i + 1) * nx].copy_from_slice(&p[i * nxi..i * nxi + nx]);
-                    if nxi > nx {
-                        t.nt[i * nu..(i + 1) * nu].copy_from_slice(&p[i * nxi + nx..(i + 1) * nxi]);
-                    }
                 }
-                if nxi > nx {
-                    for i in 0..nu {
-                        let r = (nx + i) * nxi + nx;
-                        t.rt[i * nu..(i + 1) * nu].copy_from_slice(&p[r..r + nu]);
-                    }
+            }
+            _ => {
+                let c = self.model.c(k - 1);
+                t.qt.fill(0.0);
+                mm(&mut t.tmp, &d.q, c, ny, ny, nx);
+                mtm_acc(&mut t.qt, c, &t.tmp, nx, ny, nx);
+            }
+        }
+    }
+
+    /// Ñ_k and R̃_k, the weights on x_kᵀu_σ(k) and u_σ(k); false when both are zero (no
+    /// feedthrough, no augmented terminal cost), the common case, which skips them.
+    fn input_terms(&self, k: usize, t: &mut StageTerms) -> bool {
+        let Dims { nx, nu, ny, .. } = self.dims;
+        let d = &self.design;
+        match (&d.terminal, k == d.horizon) {
+            (Terminal::State(p), true) => {
+                let nxi = self.xi.len();
+                if nxi == nx {
+                    return false;
+                }
+                for i in 0..nx {
+                    t.nt[i * nu..(i + 1) * nu].copy_from_slice(&p[i * nxi + nx..(i + 1) * nxi]);
+                }
+                for i in 0..nu {
+                    let r = (nx + i) * nxi + nx;
+                    t.rt[i * nu..(i + 1) * nu].copy_from_slice(&p[r..r + nu]);
                 }
             }
             _ => {
                 let (c, dd) = (self.model.c(k - 1), self.model.d(k - 1));
-                mm(&mut t.tmp, &d.q, c, ny, ny, nx);
-                mtm_acc(&mut t.qt, c, &t.tmp, nx, ny, nx);
+                if dd.iter().all(|&v| v == 0.0) {
+                    return false;
+                }
+                t.nt.fill(0.0);
+                t.rt.fill(0.0);
                 mm(&mut t.tmp, &d.q, dd, ny, ny, nu);
                 mtm_acc(&mut t.nt, c, &t.tmp, nx, ny, nu);
                 mtm_acc(&mut t.rt, dd, &t.tmp, nu, ny, nu);
             }
         }
+        true
     }
 
     fn assemble(&mut self) {
-        let Dims { nx, nu, .. } = self.dims;
-        let n_h = self.design.horizon;
+        let Dims { nx, nu, ny, .. } = self.dims;
+        let (n, nz, n_h) = (self.n, self.nz, self.design.horizon);
         let ld = n_h * nu;
-        let sz = nx * nu;
-        let mut s = std::mem::take(&mut self.s);
-        // S_{k,j} = A_{k−1}⋯A_{j+1} B_j. LTI: Toeplitz, one row of the powers AᵐB; LTV:
-        // block row k+1 = A_k · (block row k), then B_k.
-        if self.model.stages() == 1 {
-            // Block m from the right is A^m B.
-            let ld = n_h * nu;
-            let b = self.model.b(0);
+        let lti = self.model.stages() == 1;
+        let mut ws = std::mem::take(&mut self.ws);
+        let mut g = std::mem::take(&mut self.g);
+        let mut h = std::mem::take(&mut self.h);
+        let Workspace {
+            s,
+            w,
+            wm,
+            pk,
+            pa,
+            pb,
+            blk,
+            row_u,
+            cs,
+            terms: t,
+        } = &mut ws;
+
+        // S_{k,j} = A_{k−1}⋯A_{j+1} B_j. LTI: block m from the right of the Toeplitz row is
+        // AᵐB, and C times that row gives every output sensitivity at once.
+        if lti {
+            let (a, b) = (self.model.a(0), self.model.b(0));
             for p in 0..nx {
-                s[p * ld + (n_h - 1) * nu..][..nu].copy_from_slice(&b[p * nu..(p + 1) * nu]);
+                s[p * ld + ld - nu..][..nu].copy_from_slice(&b[p * nu..(p + 1) * nu]);
             }
-            let (a, mut prev, mut next) = (self.model.a(0), b.to_vec(), vec![0.0; sz]);
             for m in 1..n_h {
-                mm(&mut next, a, &prev, nx, nx, nu);
-                let col = (n_h - 1 - m) * nu;
+                let (dst, src) = ((n_h - 1 - m) * nu, (n_h - m) * nu);
                 for p in 0..nx {
-                    s[p * ld + col..][..nu].copy_from_slice(&next[p * nu..(p + 1) * nu]);
+                    for c in 0..nu {
+                        let v = (0..nx)
+                            .map(|q| a[p * nx + q] * s[q * ld + src + c])
+                            .sum::<f64>();
+                        s[p * ld + dst + c] = v;
+                    }
                 }
-                std::mem::swap(&mut prev, &mut next);
             }
-        } else {
-            for k in 1..=n_h {
-                let off = sz * (k - 1) * k / 2;
-                let (done, row) = s.split_at_mut(off);
-                let row = &mut row[..nx * k * nu];
-                row.fill(0.0);
-                if k > 1 {
-                    let prev = &done[sz * (k - 2) * (k - 1) / 2..];
-                    let (ldc, ldb) = (k * nu, (k - 1) * nu);
-                    mm_acc_ld(row, ldc, self.model.a(k - 1), prev, ldb, nx, nx, ldb);
-                }
-                let b = self.model.b(k - 1);
-                for p in 0..nx {
-                    row[p * k * nu + (k - 1) * nu..][..nu]
-                        .copy_from_slice(&b[p * nu..(p + 1) * nu]);
-                }
+            if !self.rows.is_empty() {
+                mm_ld(cs, ld, self.model.c(0), s, ld, ny, nx, ld, Accum::Replace);
             }
         }
-        self.s = s;
 
-        let mut t = StageTerms {
-            qt: vec![0.0; nx * nx],
-            nt: vec![0.0; nx * nu],
-            rt: vec![0.0; nu * nu],
-            tmp: vec![0.0; self.dims.ny * nx.max(nu)],
-        };
-        // P_k = Q̃_k + A_kᵀ P_{k+1} A_k, stored for k = 1..N at index k − 1.
-        let mut pk = std::mem::take(&mut self.pk);
-        let mut pa = vec![0.0; nx * nx];
+        // P_k = Q̃_k + A_kᵀ P_{k+1} A_k, backwards from P_N = Q̃_N.
         for k in (1..=n_h).rev() {
-            self.stage_terms(k, &mut t);
+            self.state_weight(k, t);
             let (head, tail) = pk.split_at_mut(k * nx * nx);
             let cur = &mut head[(k - 1) * nx * nx..];
             cur.copy_from_slice(&t.qt);
             if k < n_h {
-                pa.fill(0.0);
-                mm_acc_ld(
-                    &mut pa,
-                    nx,
-                    &tail[..nx * nx],
-                    self.model.a(k),
-                    nx,
-                    nx,
-                    nx,
-                    nx,
-                );
-                mtm_acc_ld(cur, nx, self.model.a(k), &pa, nx, nx, nx, nx);
+                let a = self.model.a(k);
+                mm_ld(pa, nx, &tail[..nx * nx], a, nx, nx, nx, nx, Accum::Replace);
+                mtm_ld(cur, nx, a, pa, nx, nx, nx, nx, Accum::Add);
             }
         }
-        self.pk = pk;
 
-        // The lower block triangle, one block row at a time: W_{j,i} = (P_{j+1} B_j)ᵀ S_{j+1,i}
-        // for all i ≤ j in one product along block row j+1 of S.
-        let mut w = std::mem::take(&mut self.w);
-        w.fill(0.0);
-        let mut y = vec![0.0; sz];
-        let mut blk = vec![0.0; nu * nu];
-        for j in 0..n_h {
-            let pj = &self.pk[j * nx * nx..(j + 1) * nx * nx];
-            mm(&mut y, pj, self.model.b(j), nx, nx, nu);
-            let (row, ldb) = self.s_row(j + 1);
-            mtm_acc_ld(
-                &mut w[j * nu * ld..],
-                ld,
-                &y,
-                row,
-                ldb,
-                nu,
-                nx,
-                (j + 1) * nu,
-            );
-        }
-        // Cross terms 2 x_kᵀ Ñ_k u_σ(k) (feedthrough, augmented terminal) and R̃_k.
-        for k in 1..=n_h {
-            self.stage_terms(k, &mut t);
-            let sk = k.min(n_h - 1);
-            add_block(&mut w, ld, sk * nu, sk * nu, &t.rt, nu, nu, 1.0);
-            if t.nt.iter().all(|&v| v == 0.0) {
-                continue;
-            }
-            let (row, ldb) = self.s_row(k);
-            mtm_acc_ld(&mut w[sk * nu * ld..], ld, &t.nt, row, ldb, nu, nx, k * nu);
-            if k == n_h {
-                // Here u_σ(N) = u_{N−1} also drives x_N: the diagonal block takes both
-                // Ñᵀ B and its transpose.
-                blk.fill(0.0);
-                mtm_acc(&mut blk, &t.nt, self.model.b(n_h - 1), nu, nx, nu);
-                add_block_t(&mut w, ld, sk * nu, sk * nu, &blk, nu, nu, 1.0);
-            }
-        }
+        // One forward pass: block row k of S (LTV: from row k−1), then block row j = k−1 of
+        // W's lower triangle, then the output rows of G at step k. With the mirror after it,
+        // every entry of W is written, so W is not cleared.
         let (r, rdu) = (&self.design.r, &self.design.r_du);
-        for k in 0..n_h {
-            add_block(&mut w, ld, k * nu, k * nu, r, nu, nu, 1.0);
-            add_block(&mut w, ld, k * nu, k * nu, rdu, nu, nu, 1.0);
-            if k > 0 {
-                add_block(&mut w, ld, (k - 1) * nu, (k - 1) * nu, rdu, nu, nu, 1.0);
-                add_block(&mut w, ld, k * nu, (k - 1) * nu, rdu, nu, nu, -1.0);
+        let mut ri = 0;
+        for k in 1..=n_h {
+            let j = k - 1;
+            let (row, prev): (&[f64], &[f64]) = if lti {
+                (&s[(n_h - k) * nu..], &s[(n_h - j) * nu..])
+            } else {
+                let (s0, s1) = s.split_at_mut(nx * ld);
+                let (cur, prev) = if k % 2 == 0 { (s0, s1) } else { (s1, s0) };
+                if j > 0 {
+                    mm_ld(
+                        cur,
+                        ld,
+                        self.model.a(j),
+                        prev,
+                        ld,
+                        nx,
+                        nx,
+                        j * nu,
+                        Accum::Replace,
+                    );
+                }
+                let b = self.model.b(j);
+                for p in 0..nx {
+                    cur[p * ld + j * nu..][..nu].copy_from_slice(&b[p * nu..(p + 1) * nu]);
+                }
+                (&*cur, &*prev)
+            };
+
+            // W_{j,i} = (P_{j+1} B_j)ᵀ S_{j+1,i} for all i ≤ j in one product along row k.
+            let pj = &pk[j * nx * nx..k * nx * nx];
+            mm_ld(pb, nu, pj, self.model.b(j), nu, nx, nx, nu, Accum::Replace);
+            let wj = &mut w[j * nu * ld..(j + 1) * nu * ld];
+            mtm_ld(wj, ld, pb, row, ld, nu, nx, k * nu, Accum::Replace);
+            // R̃ and the cross terms 2 x_stᵀ Ñ_st u_σ(st) (feedthrough, augmented terminal)
+            // of the steps whose input is u_j: step j, and step N when j = N − 1.
+            for st in (j.max(1)..=k).filter(|&st| st.min(n_h - 1) == j) {
+                if !self.input_terms(st, t) {
+                    continue;
+                }
+                add_block(wj, ld, 0, j * nu, &t.rt, nu, nu, 1.0);
+                let srow = if st == k { row } else { prev };
+                mtm_ld(wj, ld, &t.nt, srow, ld, nu, nx, st * nu, Accum::Add);
+                if st == n_h {
+                    // Here u_σ(N) = u_{N−1} also drives x_N: the diagonal block takes both
+                    // Ñᵀ B and its transpose.
+                    blk.fill(0.0);
+                    mtm_acc(blk, &t.nt, self.model.b(j), nu, nx, nu);
+                    add_block_t(wj, ld, 0, j * nu, blk, nu, nu, 1.0);
+                }
+            }
+            // R on u_j, R_du on u_j − u_{j−1} and u_{j+1} − u_j.
+            add_block(wj, ld, 0, j * nu, r, nu, nu, 1.0);
+            let twice = if k < n_h { 2.0 } else { 1.0 };
+            add_block(wj, ld, 0, j * nu, rdu, nu, nu, twice);
+            if j > 0 {
+                add_block(wj, ld, 0, (j - 1) * nu, rdu, nu, nu, -1.0);
+            }
+            // The diagonal block is symmetric up to rounding: average it.
+            for a in 0..nu {
+                for b in 0..a {
+                    let (lo, hi) = (a * ld + j * nu + b, b * ld + j * nu + a);
+                    let v = 0.5 * (wj[lo] + wj[hi]);
+                    wj[lo] = v;
+                    wj[hi] = v;
+                }
+            }
+
+            // Output rows come first in G, by step.
+            let first = ri;
+            while ri < self.rows.len()
+                && matches!(self.rows[ri].kind, RowKind::Output { k: kr, .. } if kr == k)
+            {
+                ri += 1;
+            }
+            if ri > first {
+                let off = if lti {
+                    (n_h - k) * nu
+                } else {
+                    mm_ld(
+                        cs,
+                        ld,
+                        self.model.c(j),
+                        row,
+                        ld,
+                        ny,
+                        nx,
+                        k * nu,
+                        Accum::Replace,
+                    );
+                    0
+                };
+                let rows = &self.rows[first..ri];
+                for (gr, rw) in g[first * n..ri * n].chunks_exact_mut(n).zip(rows) {
+                    if let RowKind::Output { i, soft, .. } = rw.kind {
+                        self.output_row(gr, &cs[i * ld + off..][..k * nu], k, i, soft, row_u);
+                    }
+                }
             }
         }
-        // Only the lower block triangle was written; mirror it (diagonal blocks are
-        // symmetric already up to rounding, so they are averaged).
-        for a in 0..ld {
-            for b in 0..a {
-                w[b * ld + a] = if a / nu == b / nu {
-                    let v = 0.5 * (w[a * ld + b] + w[b * ld + a]);
-                    w[a * ld + b] = v;
-                    v
-                } else {
-                    w[a * ld + b]
-                };
+        mirror_lower(w, ld);
+        for (gr, rw) in g[ri * n..].chunks_exact_mut(n).zip(&self.rows[ri..]) {
+            gr.fill(0.0);
+            match rw.kind {
+                RowKind::Input { k, i } => {
+                    for j in 0..=k {
+                        gr[j * nu + i] = 1.0;
+                    }
+                }
+                RowKind::Rate { k, i } => {
+                    gr[k * nu + i] = 1.0;
+                    if k > 0 {
+                        gr[(k - 1) * nu + i] = -1.0;
+                    }
+                }
+                RowKind::Output { .. } => unreachable!("output rows are filled by step"),
             }
         }
 
-        let (nz, n) = (self.nz, self.n);
-        let mut h = std::mem::take(&mut self.h);
         if self.moves_are_inputs() && n == ld {
-            std::mem::swap(&mut h, &mut w);
+            std::mem::swap(&mut h, w);
         } else if self.moves_are_inputs() {
             for a in 0..nz {
                 h[a * n..a * n + nz].copy_from_slice(&w[a * ld..(a + 1) * ld]);
@@ -501,13 +584,11 @@ impl Condensed {
         } else {
             // H = Mᵀ W M: aggregate the columns of W, then (W M is not symmetric) its rows
             // via the columns of its transpose.
-            let mut wm = std::mem::take(&mut self.wm);
             wm.resize(ld * nz, 0.0);
-            let mut row = vec![0.0; nz];
             for a in 0..ld {
-                self.to_moves(&w[a * ld..(a + 1) * ld], &mut row);
+                self.to_moves(&w[a * ld..(a + 1) * ld], &mut row_u[..nz]);
                 for b in 0..nz {
-                    wm[b * ld + a] = row[b];
+                    wm[b * ld + a] = row_u[b];
                 }
             }
             for b in 0..nz {
@@ -520,87 +601,50 @@ impl Condensed {
                     h[b * n + a] = v;
                 }
             }
-            self.wm = wm;
         }
         if self.has_slack() {
             h[n * n - 1] = self.design.soft_weight;
         }
         self.h = h;
-        self.w = w;
-        self.fill_constraints();
+        self.g = g;
+        self.ws = ws;
     }
 
-    fn fill_constraints(&mut self) {
-        let Dims { nx, nu, ny, .. } = self.dims;
-        let (n, n_h) = (self.n, self.design.horizon);
-        let ld = n_h * nu;
-        let lti = self.model.stages() == 1;
-        let mut g = std::mem::take(&mut self.g);
-        let mut row_u = std::mem::take(&mut self.row_u);
-        // Output sensitivities C_k·(block row k of S), ny×(k·nu): for LTI the last k·nu
-        // columns of the one product C·[A^{N−1}B … B]; for LTV one product per step.
-        let mut cs = std::mem::take(&mut self.cs);
-        if lti && !self.rows.is_empty() {
-            cs.fill(0.0);
-            mm_acc_ld(&mut cs, ld, self.model.c(0), &self.s, ld, ny, nx, ld);
+    /// Fills the G row of output `i` at step `k` from its sensitivity `src` to u_0..u_{k−1},
+    /// plus D_k on the input the output sees.
+    fn output_row(
+        &self,
+        gr: &mut [f64],
+        src: &[f64],
+        k: usize,
+        i: usize,
+        soft: f64,
+        row_u: &mut [f64],
+    ) {
+        let (nu, n_h) = (self.dims.nu, self.design.horizon);
+        let sk = k.min(n_h - 1);
+        // Straight into G when the moves are the inputs, else through the input-to-move map.
+        let direct = self.moves_are_inputs();
+        let row = if direct {
+            &mut gr[..n_h * nu]
+        } else {
+            &mut row_u[..n_h * nu]
+        };
+        row[..k * nu].copy_from_slice(src);
+        row[k * nu..].fill(0.0);
+        for (d, s) in row[sk * nu..(sk + 1) * nu]
+            .iter_mut()
+            .zip(&self.model.d(k - 1)[i * nu..(i + 1) * nu])
+        {
+            *d += s;
         }
-        let mut cs_step = 0;
-        g.fill(0.0);
-        for (ri, row) in self.rows.iter().enumerate() {
-            let gr = &mut g[ri * n..(ri + 1) * n];
-            match row.kind {
-                RowKind::Output { k, i, soft } => {
-                    // Row i of C_k S_{k,j}, plus D_k at the step the output sees.
-                    let src = if lti {
-                        &cs[i * ld + (n_h - k) * nu..(i + 1) * ld]
-                    } else {
-                        if cs_step != k {
-                            let (srow, ldb) = self.s_row(k);
-                            cs[..ny * k * nu].fill(0.0);
-                            mm_acc_ld(
-                                &mut cs,
-                                k * nu,
-                                self.model.c(k - 1),
-                                srow,
-                                ldb,
-                                ny,
-                                nx,
-                                k * nu,
-                            );
-                            cs_step = k;
-                        }
-                        &cs[i * k * nu..(i + 1) * k * nu]
-                    };
-                    row_u[..k * nu].copy_from_slice(src);
-                    row_u[k * nu..].fill(0.0);
-                    let sk = k.min(n_h - 1);
-                    for (d, s) in row_u[sk * nu..(sk + 1) * nu]
-                        .iter_mut()
-                        .zip(&self.model.d(k - 1)[i * nu..(i + 1) * nu])
-                    {
-                        *d += s;
-                    }
-                    self.to_moves(&row_u, &mut gr[..self.nz]);
-                    if soft != 0.0 {
-                        gr[n - 1] = soft;
-                    }
-                }
-                RowKind::Input { k, i } => {
-                    for j in 0..=k {
-                        gr[j * nu + i] = 1.0;
-                    }
-                }
-                RowKind::Rate { k, i } => {
-                    gr[k * nu + i] = 1.0;
-                    if k > 0 {
-                        gr[(k - 1) * nu + i] = -1.0;
-                    }
-                }
-            }
+        if !direct {
+            self.to_moves(row_u, &mut gr[..self.nz]);
         }
-        self.g = g;
-        self.row_u = row_u;
-        self.cs = cs;
+        gr[self.nz..].fill(0.0);
+        if soft != 0.0 {
+            gr[self.n - 1] = soft;
+        }
     }
 
     /// Recomputes `q`, `l`, `u` for the parameters; allocation-free.
@@ -799,6 +843,25 @@ impl Condensed {
             }
         }
         Ok(x)
+    }
+}
+
+/// Copies the strict lower triangle of the `n`×`n` row-major `w` onto the upper one, in
+/// tiles small enough that each source tile stays in L1 while its columns are read: a
+/// plain column walk would touch a new cache line per entry.
+fn mirror_lower(w: &mut [f64], n: usize) {
+    const TILE: usize = 32;
+    for a0 in (0..n).step_by(TILE) {
+        let a1 = (a0 + TILE).min(n);
+        for b in 0..a1.min(n - 1) {
+            let lo = a0.max(b + 1);
+            // Row b (destination) lies above every source row a > b.
+            let (top, below) = w.split_at_mut((b + 1) * n);
+            let col = below[(lo - b - 1) * n + b..].iter().step_by(n);
+            for (d, s) in top[b * n + lo..b * n + a1].iter_mut().zip(col) {
+                *d = *s;
+            }
+        }
     }
 }
 

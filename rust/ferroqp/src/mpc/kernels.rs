@@ -1,7 +1,7 @@
-//! Row-major dense kernels for the block recursions. Single blocks are a few states by a
-//! few inputs, so plain loops beat a GEMM call; products along a whole block row of S
-//! (the O(N²) part of assembly) go to faer's GEMM, whose SIMD kernels are picked at run
-//! time.
+//! Row-major dense kernels for the block recursions. Tiny products (a few outputs by a few
+//! states) are plain loops; products along a whole block row of S (the O(N²) part of
+//! assembly) and the per-step nx×nx-by-nx×nu ones go to faer's GEMM, whose SIMD kernels
+//! are picked at run time (plain loops compile for baseline x86-64), which measured faster.
 
 use faer::linalg::matmul::matmul;
 use faer::{Accum, MatMut, MatRef, Par};
@@ -27,10 +27,10 @@ pub(super) fn mm_acc(c: &mut [f64], a: &[f64], b: &[f64], m: usize, k: usize, n:
     }
 }
 
-/// `c += a·b` with `a` m×k contiguous and `b`, `c` (k×n, m×n) stored with row strides
-/// `ldb`, `ldc`: how block rows of a larger matrix are updated in place.
+/// `c (+)= a·b` (`accum`) with `a` m×k contiguous and `b`, `c` (k×n, m×n) stored with row
+/// strides `ldb`, `ldc`: how block rows of a larger matrix are written in place.
 #[allow(clippy::too_many_arguments)]
-pub(super) fn mm_acc_ld(
+pub(super) fn mm_ld(
     c: &mut [f64],
     ldc: usize,
     a: &[f64],
@@ -39,6 +39,7 @@ pub(super) fn mm_acc_ld(
     m: usize,
     k: usize,
     n: usize,
+    accum: Accum,
 ) {
     gemm_ld(
         c,
@@ -47,16 +48,25 @@ pub(super) fn mm_acc_ld(
         b,
         ldb,
         n,
+        accum,
     );
 }
 
-/// `c += a·b` through faer's GEMM (`a` m×k as a view, `b` k×n and `c` m×n row-major with row
-/// strides `ldb`, `ldc`).
-fn gemm_ld(c: &mut [f64], ldc: usize, a: MatRef<'_, f64>, b: &[f64], ldb: usize, n: usize) {
+/// `c (+)= a·b` through faer's GEMM (`a` m×k as a view, `b` k×n and `c` m×n row-major with
+/// row strides `ldb`, `ldc`).
+fn gemm_ld(
+    c: &mut [f64],
+    ldc: usize,
+    a: MatRef<'_, f64>,
+    b: &[f64],
+    ldb: usize,
+    n: usize,
+    accum: Accum,
+) {
     let (m, k) = (a.nrows(), a.ncols());
     matmul(
         row_major_mut(c, m, n, ldc),
-        Accum::Add,
+        accum,
         a,
         MatRef::from_row_major_slice_with_stride(b, k, n, ldb),
         1.0,
@@ -85,10 +95,10 @@ pub(super) fn mtm_acc(c: &mut [f64], a: &[f64], b: &[f64], m: usize, k: usize, n
     }
 }
 
-/// `c += aᵀ·b` with `a` k×m contiguous and `b`, `c` (k×n, m×n) stored with row strides
-/// `ldb`, `ldc`.
+/// `c (+)= aᵀ·b` (`accum`) with `a` k×m contiguous and `b`, `c` (k×n, m×n) stored with row
+/// strides `ldb`, `ldc`.
 #[allow(clippy::too_many_arguments)]
-pub(super) fn mtm_acc_ld(
+pub(super) fn mtm_ld(
     c: &mut [f64],
     ldc: usize,
     a: &[f64],
@@ -97,6 +107,7 @@ pub(super) fn mtm_acc_ld(
     m: usize,
     k: usize,
     n: usize,
+    accum: Accum,
 ) {
     gemm_ld(
         c,
@@ -105,6 +116,7 @@ pub(super) fn mtm_acc_ld(
         b,
         ldb,
         n,
+        accum,
     );
 }
 
