@@ -30,6 +30,7 @@ import numpy.typing as npt
 import scipy.sparse as sp
 
 from .._solver import Solver
+from .._types import Problem
 from .footsteps import LEFT, FootstepPlan
 from .lip import zmp_velocity_model
 from .zmp import FootGeometry, region_centres, support_phase
@@ -178,6 +179,7 @@ class ISMPC:
         self._stab, self._kin = stab, kin
         self._stab_row = self._stability_row()
         A = self._csc(np.ones(len(self._rows)))
+        self._cost = P  # kept for last_qp (self.P is the preview length)
         self._solver = Solver(
             P,
             np.zeros(n),
@@ -188,6 +190,7 @@ class ISMPC:
             **{"eps_abs": 1e-5, "eps_rel": 1e-5, "max_iter": 20000, **settings},
         )
         self._A_vals: FloatArray | None = None
+        self._bounds: tuple[FloatArray, FloatArray, FloatArray] | None = None  # q, l, u
 
     def _csc(self, vals: FloatArray) -> sp.csc_matrix:
         counts = np.bincount(self._cols, minlength=self._n)
@@ -270,6 +273,7 @@ class ISMPC:
             self._solver.update(A=self._csc(a_vals))
             self._A_vals = a_vals
         self._solver.update(q=q, l=lo, u=hi)
+        self._bounds = (q, lo, hi)
         guess = self._warm_start(first_free, z0)
         t0 = time.perf_counter()
         res = self._solver.solve()
@@ -292,6 +296,30 @@ class ISMPC:
             solve_time_us=solve_us,
             status=str(res.status),
         )
+
+    def last_qp(self) -> Problem:
+        """The QP of the latest :meth:`solve`, in qpsolvers form with sparse matrices.
+
+        The stability rows become ``A x = b``; each two-sided ZMP or kinematic row becomes up
+        to two rows of ``G x <= h`` (bounds of magnitude ``1e20``, which mark kinematic rows of
+        footsteps past the end of the plan, are dropped). There are no variable bounds. Meant
+        for benchmarks (:mod:`ferroqp.bench.generate`): the sequence of QPs a walk solves.
+
+        Raises
+        ------
+        RuntimeError
+            If :meth:`solve` has not been called yet.
+        """
+        if self._bounds is None or self._A_vals is None:
+            raise RuntimeError("no QP solved yet: call solve() first")
+        q, lo, hi = self._bounds
+        A = self._csc(self._A_vals).tocsr()
+        eq = lo == hi
+        upper = ~eq & (hi < 1e20)
+        lower = ~eq & (lo > -1e20)
+        G = sp.vstack([A[upper], -A[lower]], format="csc")
+        h = np.concatenate([hi[upper], -lo[lower]])
+        return Problem(self._cost, q.copy(), G, h, A[eq].tocsc(), lo[eq].copy())
 
     def _kinematic_rows(
         self, first_free: int, Ad: FloatArray, lo: FloatArray, hi: FloatArray, q: FloatArray
