@@ -15,6 +15,7 @@ import pytest
 import qpsolvers
 from conftest import random_feasible_qp
 from ferroqp.bench import metrics, profiles, report, runner, settings
+from ferroqp.bench.generate import generate
 from ferroqp.bench.problems import list_problem_files, load_problem, save_npz
 from ferroqp.cli import main
 
@@ -257,6 +258,47 @@ def test_bench_end_to_end(tmp_path, rng):
     assert "cores" in text and "Date:" in text
     assert "| ferroqp_admm | 3/3 | 100 % |" in text
     assert (out / "performance_profile.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_ismpc_gait_families(tmp_path):
+    written = generate(tmp_path, ["ismpc_fixed", "ismpc_auto"], snapshots=2, reference="clarabel")
+    names = sorted(p.stem for p in written)
+    # Two sizes per family, two snapshots each, none dropped by the reference.
+    assert len(names) == 8 and sum("auto" in n for n in names) == 4, names
+    for path in written:
+        bench = load_problem(path)
+        _, _, G, _, A, _, lb, ub = bench.problem.unpack()
+        # Two stability equalities, 2 ZMP rows per sample each giving two rows of G (C >= 50).
+        assert A.shape[0] == 2 and G.shape[0] >= 4 * 50
+        assert lb is None and ub is None
+        objs = []
+        for solver in ("clarabel", "ferroqp"):
+            solution = _solve(bench.problem, solver, **settings.solver_settings(solver, "mid", 10))
+            assert solution.found, (path.stem, solver)
+            assert solution.primal_residual() < 1e-5, (path.stem, solver)
+            objs.append(solution.obj)
+        assert objs[1] == pytest.approx(objs[0], rel=1e-5, abs=1e-6), path.stem
+    # The footstep variables are the difference between the two families.
+    n_fixed = {load_problem(p).n for p in written if "fixed" in p.stem}
+    n_auto = {load_problem(p).n for p in written if "auto" in p.stem}
+    assert min(n_auto) > min(n_fixed) and max(n_auto) > max(n_fixed)
+
+
+def test_ismpc_last_qp_is_what_it_solves():
+    from ferroqp.gait import ISMPC, plan_from_velocity
+
+    mpc = ISMPC(plan_from_velocity(0.2, 0.0, 0.0, 4.0), 3.9, auto_footsteps=True, eps_abs=1e-8)
+    with pytest.raises(RuntimeError):
+        mpc.last_qp()
+    state = np.zeros((2, 3))
+    for k in range(120):  # into the first single support, footsteps free
+        step = mpc.solve(0.01 * k, state)
+        state = step.next_state
+    p = mpc.last_qp()
+    x = _solve(qpsolvers.Problem(p.P, p.q, p.G, p.h, p.A, p.b), "clarabel").x
+    C = mpc.C
+    assert np.allclose(x[:C], step.zmp_plan[:, 0], atol=1e-4)
+    assert np.allclose(x[C : 2 * C], step.zmp_plan[:, 1], atol=1e-4)
 
 
 def test_bench_rejects_unknown_solver(tmp_path, capsys):

@@ -22,6 +22,10 @@ Families (see :func:`standard_families`):
 * ``balance``: a wheeled inverted pendulum (cart–pole linearization) with N = 50, n = 50
   and 100 inequality rows (|tilt| and |position| bounds over the horizon).
 
+:class:`ISMPCWalk` is not condensed: it records the QPs the gait layer's
+:class:`ferroqp.gait.ISMPC` itself solves (ZMP positions as variables, sparse structure,
+optionally the footstep positions too) along a LIP-level walk.
+
 Conventions: stacked inputs U = [u_0; …; u_{N−1}]; predicted states x_1…x_N.
 """
 
@@ -38,6 +42,7 @@ __all__ = [
     "QP",
     "CondensedMPC",
     "FootstepPlan",
+    "ISMPCWalk",
     "Window",
     "afti16",
     "balance",
@@ -204,6 +209,45 @@ class CondensedMPC:
             u = solve(qp)
             plan = np.concatenate([plan[self.nu :], plan[-self.nu :]]) if u is None else u
             x = self.step(x, plan)
+        return qps
+
+
+@dataclass
+class ISMPCWalk:
+    """The QP sequence of :class:`ferroqp.gait.ISMPC` on a straight walk, closed at the LIP
+    level: each tick's predicted next state is the next tick's initial state.
+
+    The footstep plan comes from :func:`ferroqp.gait.plan_from_velocity` (as in
+    :mod:`ferroqp.sim.walk`), starting at rest with the CoM and ZMP between the feet.
+    ``auto_footsteps`` adds the next footstep positions as variables.
+    """
+
+    name: str
+    auto_footsteps: bool
+    delta: float = 0.01
+    t_c: float = 1.6
+    speed: float = 0.2
+    com_height: float = 0.64
+
+    def sequence(self, steps: int, solve: Callable[[QP], np.ndarray | None]) -> list[QP]:
+        """The QPs of the first ``steps`` ticks (dense). ISMPC's own solver closes the loop,
+        so ``solve`` is not called: it is there to match :meth:`CondensedMPC.sequence`."""
+        from ..gait import ISMPC, plan_from_velocity
+
+        plan = plan_from_velocity(self.speed, 0.0, 0.0, steps * self.delta + 4.0)
+        mpc = ISMPC(
+            plan,
+            np.sqrt(GRAVITY / self.com_height),
+            delta=self.delta,
+            t_c=self.t_c,
+            auto_footsteps=self.auto_footsteps,
+        )
+        state = np.zeros((2, 3))  # plan_from_velocity starts centred on the origin
+        qps = []
+        for k in range(steps):
+            state = mpc.solve(k * self.delta, state).next_state
+            p = mpc.last_qp()
+            qps.append(QP(p.P.toarray(), p.q, p.G.toarray(), p.h, p.A.toarray(), p.b, None, None))
         return qps
 
 

@@ -7,9 +7,10 @@ QPs an MPC controller actually meets (active sets change along the sequence). Th
 regenerated rather than committed. The default reference is quadprog (every family has a
 positive definite P; it is about 3 times faster than Clarabel on the N = 160 walking QPs).
 
-:data:`FAMILIES` is the registry: a name mapped to a :class:`Family`. The IS-MPC gait QP
-with and without footstep variables belongs to the gait layer; it is meant to be added with
-:func:`register` (e.g. ``register(Family("ismpc_gait", builder, steps))``) when that lands.
+:data:`FAMILIES` is the registry: a name mapped to a :class:`Family`. ``ismpc_fixed`` and
+``ismpc_auto`` are the gait layer's own IS-MPC QPs (:class:`ferroqp.gait.ISMPC`, without and
+with footstep variables, :class:`~ferroqp.bench.families.ISMPCWalk`); there ISMPC's own
+solver closes the loop and the reference solver only checks the snapshots.
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any, Generic, Protocol, TypeVar
 
 import numpy as np
 
@@ -27,13 +29,28 @@ from . import families as fam
 from .problems import save_npz
 
 
+class Source(Protocol):
+    """Anything that yields a named receding-horizon QP sequence
+    (:class:`~ferroqp.bench.families.CondensedMPC`, :class:`~ferroqp.bench.families.ISMPCWalk`).
+    """
+
+    name: str
+
+    def sequence(self, steps: int, solve: Callable[[fam.QP], np.ndarray | None]) -> list[fam.QP]:
+        """The QPs of ``steps`` closed-loop steps; ``solve`` may close the loop."""
+        ...
+
+
+S = TypeVar("S", bound=Source)
+
+
 @dataclass(frozen=True)
-class Family:
+class Family(Generic[S]):
     """A named list of MPC problems and how long to run each in closed loop."""
 
     name: str
-    build: Callable[[], list[fam.CondensedMPC]]
-    steps: Callable[[fam.CondensedMPC], int]  # closed-loop steps for one problem
+    build: Callable[[], Sequence[S]]
+    steps: Callable[[S], int]  # closed-loop steps for one problem
 
 
 def _lip_dt(horizon: int) -> float:
@@ -49,10 +66,10 @@ def _walking_steps(mpc: fam.CondensedMPC) -> int:
     return math.ceil(1.5 / _lip_dt(mpc.horizon))
 
 
-FAMILIES: dict[str, Family] = {}
+FAMILIES: dict[str, Family[Any]] = {}
 
 
-def register(family: Family) -> None:
+def register(family: Family[Any]) -> None:
     """Add (or replace) a family in :data:`FAMILIES`."""
     FAMILIES[family.name] = family
 
@@ -90,6 +107,25 @@ register(
 )
 
 
+def _ismpc(auto: bool) -> list[fam.ISMPCWalk]:
+    # The G1 walk's settings (δ = 0.01 s, T_c = 1.6 s: n = 320, plus 12 footstep variables
+    # with auto) and a coarser, shorter one (δ = 0.02 s, T_c = 1 s: n = 100).
+    kind = "auto" if auto else "fixed"
+    return [
+        fam.ISMPCWalk(f"ismpc_{kind}_C{round(t_c / delta)}_dt{delta:g}", auto, delta, t_c)
+        for delta, t_c in ((0.01, 1.6), (0.02, 1.0))
+    ]
+
+
+def _ismpc_steps(walk: fam.ISMPCWalk) -> int:
+    # 1 s of initial double support and three steps of 0.5 s.
+    return math.ceil(2.5 / walk.delta)
+
+
+register(Family("ismpc_fixed", lambda: _ismpc(False), _ismpc_steps))
+register(Family("ismpc_auto", lambda: _ismpc(True), _ismpc_steps))
+
+
 def reference_solve(solver: str) -> Callable[[fam.QP], np.ndarray | None]:
     """A closed-loop solve function: the stacked inputs from ``solver`` through qpsolvers."""
     import qpsolvers
@@ -125,7 +161,8 @@ def generate(
 
     Files are named ``<problem>_t<step>.npz``. A snapshot the reference solver cannot solve
     is left out (a benchmark problem should have a solution); the loop goes on from the
-    shifted previous plan.
+    shifted previous plan. Snapshots of a source that closes its own loop (and so does not
+    call the reference) are solved by the reference afterwards, to the same end.
     """
     unknown = sorted(set(names or ()) - set(FAMILIES))
     if unknown:
@@ -147,7 +184,8 @@ def generate(
             steps = family.steps(mpc)
             qps = mpc.sequence(steps, recording_solve)
             for t in snapshot_indices(steps, snapshots):
-                if solutions[t] is None:
+                found = solutions[t] if t < len(solutions) else solve(qps[t])
+                if found is None:
                     continue
                 path = out / f"{mpc.name}_t{t:03d}.npz"
                 save_npz(qps[t].problem(), path)
