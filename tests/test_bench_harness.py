@@ -301,6 +301,25 @@ def test_ismpc_last_qp_is_what_it_solves():
     assert np.allclose(x[C : 2 * C], step.zmp_plan[:, 1], atol=1e-4)
 
 
+def test_size_filters(tmp_path, rng):
+    for n in (4, 9):
+        qp = random_feasible_qp(rng, n=n, m_ineq=n, m_eq=1, box=True)
+        save_npz(qp.qpsolvers_problem(), tmp_path / f"qp_n{n}.npz")
+    # rows counts G and A (n + 1 here), not the bounds.
+    assert [f.stem for f in list_problem_files(tmp_path, max_n=8)] == ["qp_n4"]
+    assert [f.stem for f in list_problem_files(tmp_path, max_rows=5)] == ["qp_n4"]
+    assert [f.stem for f in list_problem_files(tmp_path, max_rows=10)] == ["qp_n4", "qp_n9"]
+    assert list_problem_files(tmp_path, max_n=9, max_rows=9) == [tmp_path / "qp_n4.npz"]
+
+
+@pytest.mark.skipif(not (MM_DIR / "HS21.mat").exists(), reason="Maros-Meszaros data absent")
+def test_size_filters_on_maros_meszaros():
+    # HS21 has n = 2 and one row of C; its last n rows of A (the bounds) are not counted.
+    names = [f.stem for f in list_problem_files(MM_DIR, "^HS2", max_n=2, max_rows=1)]
+    assert "HS21" in names
+    assert all(load_problem(MM_DIR / f"{n}.mat").n <= 2 for n in names)
+
+
 def test_bench_rejects_unknown_solver(tmp_path, capsys):
     argv = ["bench", "--problems", str(tmp_path), "--solvers", "nope", "--out", str(tmp_path)]
     assert main(argv) == 2
