@@ -13,6 +13,8 @@ pub struct Settings {
     pub eps_prim_inf: f64,
     /// Tolerance of the dual infeasibility certificate.
     pub eps_dual_inf: f64,
+    /// Iteration cap. NNLS counts active-set changes plus proximal iterations, and reads it
+    /// only when it differs from the default (see `nnls_max_changes`).
     pub max_iter: usize,
     /// ADMM step size ρ (initial value when `adaptive_rho`).
     pub rho: f64,
@@ -52,7 +54,15 @@ pub struct Settings {
     /// NNLS entering tolerance: a constraint `a x ≤ b` enters the active set when violated
     /// by more than `nnls_tol·(1 + |b|)`.
     pub nnls_tol: f64,
+    /// NNLS cap on active-set changes plus proximal iterations; 0 (the default) means
+    /// `max_iter` if that was changed from its default, else `50·(n + rows)` (at least the
+    /// default `max_iter`): an active set can need a few changes per constraint row, far
+    /// more than ADMM's 4000 iterations on problems with hundreds of rows.
+    pub nnls_max_changes: usize,
 }
+
+/// The default `max_iter` (OSQP's).
+pub const DEFAULT_MAX_ITER: usize = 4000;
 
 impl Default for Settings {
     fn default() -> Self {
@@ -61,7 +71,7 @@ impl Default for Settings {
             eps_rel: 1e-3,
             eps_prim_inf: 1e-4,
             eps_dual_inf: 1e-4,
-            max_iter: 4000,
+            max_iter: DEFAULT_MAX_ITER,
             rho: 0.1,
             sigma: 1e-6,
             alpha: 1.6,
@@ -81,6 +91,7 @@ impl Default for Settings {
             gpad_form: 0,
             nnls_eps: 0.0,
             nnls_tol: 1e-12,
+            nnls_max_changes: 0,
         }
     }
 }
@@ -237,6 +248,7 @@ by_name! {
     gpad_form: Int,
     nnls_eps: Float,
     nnls_tol: Float,
+    nnls_max_changes: Int,
 }
 
 #[cfg(test)]
@@ -259,7 +271,7 @@ mod tests {
         assert!(s.set("polish", SettingValue::Float(1.0)).is_err());
         let e = s.set("nope", SettingValue::Bool(true)).unwrap_err();
         assert!(e.to_string().contains("nope"));
-        assert_eq!(s.entries().len(), 24);
+        assert_eq!(s.entries().len(), 25);
     }
 
     #[test]

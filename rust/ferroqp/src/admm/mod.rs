@@ -8,9 +8,9 @@
 //! and ends the solve when the polished point already meets the tolerances — which is how
 //! tight tolerances (1e-9) are reached in a few hundred iterations rather than thousands.
 
-mod constraints;
+pub(crate) mod constraints;
 mod kkt;
-mod polish;
+pub(crate) mod polish;
 mod scaling;
 
 use crate::error::Result;

@@ -204,9 +204,13 @@ impl ActiveSet {
     /// spent or `deadline` passes.
     ///
     /// Anti-cycling: the objective `‖Ey + f‖² = r_last` falls strictly at every
-    /// non-degenerate step. A step that does not lower it (a degenerate vertex, or rounding)
-    /// blocks its entering candidate until one does; if only blocked candidates remain
-    /// violated, they are released a bounded number of times before giving up.
+    /// non-degenerate step. A step that does not lower it below its value just before the
+    /// step (a degenerate vertex, or rounding) blocks its entering candidate until one does;
+    /// if only blocked candidates remain violated, they are released a bounded number of
+    /// times before giving up. The comparison is with the value before the step, not the
+    /// lowest so far: a failed exchange raises the objective, and measured against the old
+    /// low every later step looked like no progress, so the run gave up with rows violated
+    /// by 1e3 (QBRANDY, QCAPRI) and ε was raised for nothing.
     pub(super) fn run(
         &mut self,
         ldp: &Ldp,
@@ -214,8 +218,6 @@ impl ActiveSet {
         deadline: Option<Instant>,
     ) -> Outcome {
         self.blocked.fill(false);
-        self.residual(ldp, false);
-        let mut reference = self.r_last;
         let mut releases = 0;
         loop {
             if self.changes >= max_changes {
@@ -254,6 +256,7 @@ impl ActiveSet {
                 }
                 return Outcome::Optimal;
             };
+            let r_before = self.r_last;
             // An exchange counts its removal itself.
             if self.push(ldp, k) || self.exchange(ldp, k) {
                 self.changes += 1;
@@ -266,8 +269,7 @@ impl ActiveSet {
             }
             self.inner(ldp, k);
             self.residual(ldp, false);
-            if self.r_last < reference * (1.0 - PROGRESS) {
-                reference = self.r_last;
+            if self.r_last < r_before * (1.0 - PROGRESS) {
                 self.blocked.fill(false);
             } else {
                 self.blocked[k] = true;

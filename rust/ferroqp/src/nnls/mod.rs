@@ -24,22 +24,32 @@
 //! subproblem restarted, at most 3 times per solve; the raised ε is kept for later solves.
 //! `nnls_eps > 0` overrides the rule (and disables the raises).
 //!
+//! The centres follow Güler's accelerated proximal point (Nesterov momentum with adaptive
+//! restart, [`Nnls::next_center`]): on LP-like problems a fixed active set otherwise drifts
+//! along a face by the same short step `q̃/ε` for thousands of iterations. A solve that ends
+//! outside the tolerances is polished in the problem's own space ([`Nnls::polish`]), which
+//! removes the LDP's rounding (amplified by `1/√ε`) from the final point.
+//!
 //! Box bounds are not expanded into rows: a bounded variable is one column of `M` (a column
 //! of `L⁻¹`) shared by both of its bounds, and the same holds for two-sided rows and
 //! equalities (1.2–2.1× faster than the expanded form on the MPC benchmarks).
 //!
 //! `iterations` counts active-set changes (additions plus removals) over all proximal
-//! iterations; `max_iter` caps those plus the proximal iterations; `rho` reports ε.
+//! iterations; `nnls_max_changes` (or a `max_iter` changed from its default, or else
+//! `50·(n + rows)`) caps those plus the proximal iterations; `rho` reports ε.
 
 mod gram;
 mod kernels;
 mod lawson_hanson;
 mod ldp;
 
+use crate::admm::constraints::Constraints;
+use crate::admm::polish::{self, Active};
 use crate::error::{Error, Result};
 use crate::linalg::DenseCholesky;
 use crate::matrix::Matrix;
 use crate::problem::{check_start, lower_bound, upper_bound};
+use crate::settings::DEFAULT_MAX_ITER;
 use crate::{Certificate, PolishStatus, Problem, QpMethod, Settings, Solution, Status, Triangle};
 use lawson_hanson::{ActiveSet, Outcome};
 use ldp::Ldp;
@@ -64,6 +74,11 @@ const EPS_RAISE: f64 = 100.0;
 const BROKEN_VIOLATION: f64 = 1e-6;
 /// Refinement steps on the final active set (each one O(n² + nnz(A))).
 const REFINE_STEPS: usize = 2;
+/// The automatic cap on active-set changes per variable and constraint row.
+const AUTO_CHANGES_PER_ROW: usize = 50;
+/// Polishing rounds, each dropping the rows of wrong-signed multipliers or adding the rows
+/// the last polished point violates.
+const POLISH_ROUNDS: usize = 4;
 
 /// A set-up NNLS solver: `P + εI` factored and `M` formed once. Vector updates (q, bounds)
 /// cost nothing at update time; matrix updates redo the setup.
@@ -77,6 +92,8 @@ pub struct Nnls {
     c: Vec<f64>,
     /// Proximal centre z_k, then the last solution.
     center: Vec<f64>,
+    /// The previous subproblem's solution, for the momentum of the centres.
+    prev: Vec<f64>,
     x: Vec<f64>,
     /// Multipliers of the normalized passive constraints, refined with `x`.
     lam: Vec<f64>,
@@ -213,6 +230,7 @@ impl Nnls {
             active,
             c: vec![0.0; n],
             center: vec![0.0; n],
+            prev: vec![0.0; n],
             x: vec![0.0; n],
             lam: Vec::with_capacity(n + 1),
             lam_step: Vec::with_capacity(n + 1),
@@ -464,6 +482,137 @@ impl Nnls {
         };
     }
 
+    /// Last resort for a point that misses the tolerances: ADMM's polish (the original
+    /// equality-constrained QP on the active set, a regularized KKT factorization with
+    /// iterative refinement, in the problem's own space). The LDP reaches `x` through
+    /// `L⁻ᵀ`, so with a small ε its rounding is amplified by `1/√ε` — rows violated at that
+    /// level that the active set could not resolve (degenerate vertices), active rows off
+    /// their bounds by it, and duality gaps of `|λ|` times it; the KKT solve has none of
+    /// that. The first round polishes on the NNLS active set alone (the rows `x` violates
+    /// may hold at its exact solution: the refinement step can push them out by its own
+    /// rounding); each later one drops the rows whose multipliers came out of the wrong sign
+    /// or adds the rows the polished point violates, up to `POLISH_ROUNDS`. Kept only if the
+    /// result meets the tolerances. Allocates, but only runs for a solve that would
+    /// otherwise end inaccurate.
+    fn polish(&mut self, sol: &mut Solution) -> PolishStatus {
+        let pr = &self.problem;
+        let (n, m) = (pr.n(), pr.m());
+        let box_var = &self.ldp.box_var;
+        let rows = m + box_var.len();
+        let (mut l, mut u) = (vec![0.0; rows], vec![0.0; rows]);
+        for r in 0..rows {
+            let (lo, hi) = if r < m {
+                (pr.l()[r], pr.u()[r])
+            } else {
+                let j = box_var[r - m];
+                (pr.lb()[j], pr.ub()[j])
+            };
+            (l[r], u[r]) = (lower_bound(lo), upper_bound(hi));
+        }
+        let mut active = vec![Active::Inactive; rows];
+        for &k in &self.active.set {
+            active[k / 2] = if k % 2 == 0 {
+                Active::Upper
+            } else {
+                Active::Lower
+            };
+        }
+        let cons = Constraints::new(pr.a().clone(), box_var.clone());
+        let s = &self.settings;
+        let tol = s.eps_abs;
+        let mut x = sol.x.clone();
+        let mut y = sol.y.clone();
+        y.extend(box_var.iter().map(|&j| sol.y_box[j]));
+        for (r, a) in active.iter_mut().enumerate() {
+            if l[r] == u[r] {
+                *a = Active::Lower;
+            }
+        }
+        let mut gx = vec![0.0; rows];
+        let mut settled = false;
+        for _ in 0..POLISH_ROUNDS {
+            let Some(pol) = polish::polish(
+                pr.p(),
+                pr.q(),
+                &cons,
+                &l,
+                &u,
+                &active,
+                (&x, &y),
+                s.delta,
+                s.polish_refine_iter,
+            ) else {
+                return PolishStatus::Failed;
+            };
+            (x, y) = (pol.x, pol.y);
+            // A multiplier of the wrong sign: the row leaves the active set (one at the
+            // tolerance is rounding, and is zeroed so that the support term of the duality
+            // gap does not pick the far bound). Then the rows the point violates join it.
+            let mut changed = false;
+            for r in 0..rows {
+                let wrong = match active[r] {
+                    _ if l[r] == u[r] => 0.0,
+                    Active::Lower => y[r],
+                    Active::Upper => -y[r],
+                    Active::Inactive => 0.0,
+                };
+                if wrong > tol {
+                    active[r] = Active::Inactive;
+                    changed = true;
+                } else if wrong > 0.0 {
+                    y[r] = 0.0;
+                }
+            }
+            if changed {
+                continue;
+            }
+            cons.mul(&x, &mut gx);
+            for r in 0..rows {
+                let side = if gx[r] < l[r] - tol {
+                    Active::Lower
+                } else if gx[r] > u[r] + tol {
+                    Active::Upper
+                } else {
+                    continue;
+                };
+                changed |= active[r] != side;
+                active[r] = side;
+            }
+            if !changed {
+                settled = true;
+                break;
+            }
+        }
+        if !settled {
+            return PolishStatus::Failed;
+        }
+        let mut y_box = vec![0.0; n];
+        for (b, &j) in box_var.iter().enumerate() {
+            y_box[j] = y[m + b];
+        }
+        y.truncate(m);
+        let (prim_res, dual_res) = pr.residuals(&x, &y, &y_box);
+        let mut px = vec![0.0; n];
+        let objective = pr.objective(&x, &mut px);
+        let mut cand = Solution {
+            x,
+            y,
+            y_box,
+            prim_res,
+            dual_res,
+            objective,
+            message: None,
+            ..sol.clone()
+        };
+        self.grade(&mut cand, None);
+        if cand.status != Status::Solved {
+            return PolishStatus::Failed;
+        }
+        self.x.copy_from_slice(&cand.x);
+        *sol = cand;
+        PolishStatus::Succeeded
+    }
+
     /// Iterative refinement of the subproblem solution on its active set. `x` comes out of
     /// `L⁻ᵀ(u − t)`, a difference of terms that can be far larger than `x` when `P + εI` is
     /// ill-conditioned, so the active constraints hold only to that rounding. The step
@@ -564,6 +713,43 @@ impl Nnls {
         // The Gram factor belongs to the old M.
         self.active.clear();
         true
+    }
+
+    /// The next proximal centre, by Güler's accelerated proximal point (Nesterov momentum):
+    /// `z = x + β(x − x_prev)`, `β = k/(k + 3)`. Any centre keeps `ε(x − z)` the stationarity
+    /// residual, so the stopping test is unchanged; what it buys is the LP-like case, where
+    /// a fixed active set drifts along a face of zero curvature by the same step `q̃/ε` each
+    /// iteration, and momentum covers the distance in √ of the iterations. The momentum
+    /// restarts when the step turns against the last move (O'Donoghue & Candès).
+    fn next_center(&mut self, k: &mut usize) {
+        let mut turn = 0.0;
+        for ((x, z), p) in self.x.iter().zip(&self.center).zip(&self.prev) {
+            turn += (x - z) * (x - p);
+        }
+        *k = if turn < 0.0 { 0 } else { *k + 1 };
+        let beta = *k as f64 / (*k as f64 + 3.0);
+        for ((z, p), &x) in self
+            .center
+            .iter_mut()
+            .zip(self.prev.iter_mut())
+            .zip(&self.x)
+        {
+            *z = x + beta * (x - *p);
+            *p = x;
+        }
+    }
+
+    /// The cap on active-set changes plus proximal iterations (see the settings).
+    fn max_changes(&self) -> usize {
+        let s = &self.settings;
+        if s.nnls_max_changes > 0 {
+            s.nnls_max_changes
+        } else if s.max_iter != DEFAULT_MAX_ITER {
+            s.max_iter
+        } else {
+            let rows = self.problem.n() + self.ldp.rows();
+            (AUTO_CHANGES_PER_ROW * rows).max(DEFAULT_MAX_ITER)
+        }
     }
 
     /// Dual-tolerance of the proximal stopping test on `ε‖x − z_k‖∞`.
@@ -693,7 +879,10 @@ impl QpMethod for Nnls {
             self.start.clear();
         }
         let n = self.problem.n();
+        let max_changes = self.max_changes();
         let mut outer = 0usize;
+        let mut momentum = 0usize;
+        self.prev.copy_from_slice(&self.center);
         let mut raises = 0usize;
         let mut limit = None;
         let mut certificate = None;
@@ -705,7 +894,7 @@ impl QpMethod for Nnls {
             }
             self.ldp.set_linear(&self.c, s.nnls_tol);
             self.active.shift(&self.ldp, &self.start);
-            let budget = s.max_iter.saturating_sub(outer);
+            let budget = max_changes.saturating_sub(outer);
             // With an automatic ε, a subproblem gets a stall budget before ε is raised.
             let can_raise = s.nnls_eps == 0.0 && raises < MAX_EPS_RAISES;
             let stall = self.active.changes + STALL_FACTOR * (n + self.ldp.rows());
@@ -764,7 +953,7 @@ impl QpMethod for Nnls {
                     break;
                 }
             }
-            if self.active.changes + outer >= s.max_iter {
+            if self.active.changes + outer >= max_changes {
                 limit = Some(Status::MaxIterations);
                 break;
             }
@@ -772,7 +961,7 @@ impl QpMethod for Nnls {
                 limit = Some(Status::TimeLimit);
                 break;
             }
-            self.center.copy_from_slice(&self.x);
+            self.next_center(&mut momentum);
         }
         let changes = self.active.changes;
         let mut sol = match status {
@@ -780,6 +969,11 @@ impl QpMethod for Nnls {
             None => {
                 let mut sol = self.finish(Status::Solved, changes, start, None, None);
                 self.grade(&mut sol, limit);
+                // A limit ends the solve where it is: polishing costs a factorization.
+                if sol.status != Status::Solved && s.polish && limit.is_none() {
+                    sol.polish = self.polish(&mut sol);
+                    sol.solve_time = start.elapsed().as_secs_f64();
+                }
                 sol
             }
         };
@@ -796,8 +990,7 @@ impl QpMethod for Nnls {
         }
         if sol.message.is_none() && sol.status == Status::MaxIterations {
             sol.message = Some(format!(
-                "max_iter = {} counts active-set changes plus proximal iterations",
-                s.max_iter
+                "the cap of {max_changes} counts active-set changes plus proximal iterations"
             ));
         }
         sol

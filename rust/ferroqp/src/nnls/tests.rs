@@ -206,3 +206,76 @@ fn semidefinite_qp_matches_the_analytic_solution() {
     assert_eq!(sol.status, Status::Solved);
     close(&sol.x, &[1.0, 0.0], 1e-9);
 }
+
+#[test]
+fn change_cap_scales_with_size_and_honours_settings() {
+    let n = 100;
+    let pr = Problem::new(dense(n, n, &identity(n, 1.0)), Triangle::Full, vec![1.0; n])
+        .unwrap()
+        .with_bounds(Some(vec![0.0; n]), None)
+        .unwrap();
+    let cap = |settings: Settings| Nnls::new(pr.clone(), settings).unwrap().max_changes();
+    // n variables plus n box rows.
+    assert_eq!(cap(tight()), AUTO_CHANGES_PER_ROW * 2 * n);
+    let user_max_iter = Settings {
+        max_iter: 10,
+        ..tight()
+    };
+    assert_eq!(cap(user_max_iter), 10);
+    let own = Settings {
+        max_iter: 10,
+        nnls_max_changes: 7,
+        ..tight()
+    };
+    assert_eq!(cap(own), 7);
+}
+
+#[test]
+fn polish_recovers_the_exact_point_from_a_loose_one() {
+    // min ½‖x‖² − 2x₁ − x₂ s.t. x₁ + x₂ ≤ 1, 0 ≤ x: x = (1, 0), y = 1, and x₂ sits at its
+    // bound with a zero multiplier (x₂ − 1 + y + y_box₂ = 0).
+    let pr = Problem::new(
+        dense(2, 2, &identity(2, 1.0)),
+        Triangle::Full,
+        vec![-2.0, -1.0],
+    )
+    .unwrap()
+    .with_constraints(dense(1, 2, &[1.0, 1.0]), None, Some(vec![1.0]))
+    .unwrap()
+    .with_bounds(Some(vec![0.0; 2]), None)
+    .unwrap();
+    // A large fixed ε and loose tolerances stop the proximal iterations far from x*.
+    let loose = Settings {
+        nnls_eps: 10.0,
+        eps_abs: 1e-2,
+        eps_rel: 0.0,
+        polish: false,
+        ..Default::default()
+    };
+    let mut nnls = Nnls::new(pr, loose).unwrap();
+    let mut sol = nnls.solve();
+    assert!((sol.x[0] - 1.0).abs() > 1e-6, "{:?}", sol.x);
+    nnls.settings = tight();
+    assert_eq!(nnls.polish(&mut sol), PolishStatus::Succeeded);
+    assert_eq!(sol.status, Status::Solved);
+    close(&sol.x, &[1.0, 0.0], 1e-12);
+    close(&sol.y, &[1.0], 1e-12);
+}
+
+#[test]
+fn accelerated_centres_cut_the_proximal_iterations_of_an_lp() {
+    // min −x₁ s.t. 0 ≤ x₁ ≤ 1e4 with ε fixed at 1: each plain proximal step moves x₁ by 1, so
+    // 10⁴ of them; momentum covers the distance in about √(2·10⁴), well inside a cap of 1000.
+    let pr = Problem::new(dense(1, 1, &[0.0]), Triangle::Full, vec![-1.0])
+        .unwrap()
+        .with_bounds(Some(vec![0.0]), Some(vec![1e4]))
+        .unwrap();
+    let settings = Settings {
+        nnls_eps: 1.0,
+        nnls_max_changes: 1000,
+        ..tight()
+    };
+    let sol = Nnls::new(pr, settings).unwrap().solve();
+    assert_eq!(sol.status, Status::Solved, "{sol:?}");
+    close(&sol.x, &[1e4], 1e-9);
+}
