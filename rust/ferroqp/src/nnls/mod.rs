@@ -418,8 +418,9 @@ impl Nnls {
         }
     }
 
-    /// Status of a finished point from its true residuals (OSQP's relative tolerances).
-    fn grade(&self, sol: &mut Solution, limit: Option<Status>) {
+    /// Status of a finished point from its true residuals (OSQP's relative tolerances);
+    /// returns the duality gap.
+    fn grade(&self, sol: &mut Solution, limit: Option<Status>) -> f64 {
         let s = &self.settings;
         let pr = &self.problem;
         let (n, m) = (pr.n(), pr.m());
@@ -480,6 +481,7 @@ impl Nnls {
             Some(_) if near => Status::SolvedInaccurate,
             Some(st) => st,
         };
+        gap
     }
 
     /// Last resort for a point that misses the tolerances: ADMM's polish (the original
@@ -491,10 +493,10 @@ impl Nnls {
     /// that. The first round polishes on the NNLS active set alone (the rows `x` violates
     /// may hold at its exact solution: the refinement step can push them out by its own
     /// rounding); each later one drops the rows whose multipliers came out of the wrong sign
-    /// or adds the rows the polished point violates, up to `POLISH_ROUNDS`. Kept only if the
-    /// result meets the tolerances. Allocates, but only runs for a solve that would
-    /// otherwise end inaccurate.
-    fn polish(&mut self, sol: &mut Solution) -> PolishStatus {
+    /// or adds the rows the polished point violates, up to `POLISH_ROUNDS`. Kept if the
+    /// result meets the tolerances or is no worse in residuals and gap. Allocates, but only
+    /// runs for a solve that would otherwise end inaccurate.
+    fn polish(&mut self, sol: &mut Solution, gap: f64) -> PolishStatus {
         let pr = &self.problem;
         let (n, m) = (pr.n(), pr.m());
         let box_var = &self.ldp.box_var;
@@ -604,8 +606,14 @@ impl Nnls {
             message: None,
             ..sol.clone()
         };
-        self.grade(&mut cand, None);
-        if cand.status != Status::Solved {
+        let cand_gap = self.grade(&mut cand, None);
+        // Short of the tolerances, a point no worse in any measure (within a tenth of the
+        // absolute tolerance) is still the better answer.
+        let slack = 0.1 * s.eps_abs;
+        let no_worse = cand.prim_res <= sol.prim_res.max(slack)
+            && cand.dual_res <= sol.dual_res.max(slack)
+            && cand_gap <= gap.max(slack);
+        if cand.status != Status::Solved && !no_worse {
             return PolishStatus::Failed;
         }
         self.x.copy_from_slice(&cand.x);
@@ -968,10 +976,10 @@ impl QpMethod for Nnls {
             Some(st) => self.finish(st, changes, start, certificate, None),
             None => {
                 let mut sol = self.finish(Status::Solved, changes, start, None, None);
-                self.grade(&mut sol, limit);
+                let gap = self.grade(&mut sol, limit);
                 // A limit ends the solve where it is: polishing costs a factorization.
                 if sol.status != Status::Solved && s.polish && limit.is_none() {
-                    sol.polish = self.polish(&mut sol);
+                    sol.polish = self.polish(&mut sol, gap);
                     sol.solve_time = start.elapsed().as_secs_f64();
                 }
                 sol

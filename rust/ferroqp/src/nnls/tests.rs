@@ -256,7 +256,9 @@ fn polish_recovers_the_exact_point_from_a_loose_one() {
     let mut sol = nnls.solve();
     assert!((sol.x[0] - 1.0).abs() > 1e-6, "{:?}", sol.x);
     nnls.settings = tight();
-    assert_eq!(nnls.polish(&mut sol), PolishStatus::Succeeded);
+    let gap = nnls.grade(&mut sol, None);
+    assert_ne!(sol.status, Status::Solved);
+    assert_eq!(nnls.polish(&mut sol, gap), PolishStatus::Succeeded);
     assert_eq!(sol.status, Status::Solved);
     close(&sol.x, &[1.0, 0.0], 1e-12);
     close(&sol.y, &[1.0], 1e-12);
