@@ -184,3 +184,22 @@ def test_warm_start_halves_iterations_over_receding_horizon():
         x = a @ x + b @ res.x[:nu] + 0.01 * rng.standard_normal(nx)
         shifted = np.concatenate([res.x[nu:], res.x[-nu:]])
     assert 2 * warm_total <= cold_total, (warm_total, cold_total)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_feasible_dense_qp_is_not_reported_infeasible(seed):
+    # Random dense QPs built feasible (x0 strictly inside every row and bound), the shape of
+    # the criterion family that GPAD's former infeasibility test (curvature ≤ εL‖δ‖², 0.3 %
+    # relative) reported as primal infeasible.
+    rng = np.random.default_rng(seed)
+    n = 150
+    M = rng.uniform(-1, 1, (n, n))
+    P = M @ M.T + 1e-2 * np.eye(n)
+    q = rng.uniform(-1, 1, n)
+    x0 = rng.uniform(-1, 1, n)
+    G = rng.uniform(-1, 1, (2 * n, n))
+    h = G @ x0 + 0.5 * (rng.uniform(-1, 1, 2 * n) + 1.0) + 1e-3
+    sol = ferroqp.solve_problem(
+        ferroqp.Problem(P, q, G, h, lb=x0 - 1, ub=x0 + 1), solver="gpad", max_iter=20000
+    )
+    assert sol.extras["status"] != "primal_infeasible"

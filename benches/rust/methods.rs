@@ -1,5 +1,6 @@
 //! Criterion benches, one group per QP method: setup and solve tracked separately, cold and
-//! warm, on fixed problem families (random dense n = 10..300, sparse random, small
+//! warm, on fixed problem families (condensed LIP walking N = 16..200, input-constrained
+//! MPC: AFTI-16 and a random 12-state plant, random dense n = 10..300, sparse random, small
 //! Maros–Meszaros problems). The condensing benches are in `condensing.rs`.
 //!
 //!     cargo bench -p ferroqp --bench methods
@@ -25,6 +26,17 @@ fn families(method: Method) -> Vec<(String, Problem)> {
         .into_iter()
         .map(|n| (format!("dense_n{n}"), problems::random_dense(n, 7)))
         .collect();
+    for n in [16, 50, 100, 200] {
+        out.push((format!("lip_walking_N{n}"), problems::lip_walking(n)));
+    }
+    for n in [10, 20] {
+        let p = problems::input_constrained_mpc(4, 2, n, 25.0);
+        out.push((format!("afti16_N{n}"), p));
+    }
+    for n in [20, 50] {
+        let p = problems::input_constrained_mpc(12, 4, n, 1.0);
+        out.push((format!("random_mpc_nx12_N{n}"), p));
+    }
     out.extend(problems::maros_meszaros_small());
     if method == Method::Admm {
         for n in [1000, 10000] {

@@ -2,7 +2,7 @@
 //! xorshift generator keeps them independent of any crate's random streams). Shared by the
 //! bench targets; each uses only its part.
 
-use ferroqp::mpc::{Design, Dims, Model};
+use ferroqp::mpc::{Condensed, Design, Dims, Model, Params};
 use ferroqp::{CscMatrix, DenseMatrix, Matrix, Problem, Triangle};
 
 pub struct Rng(u64);
@@ -241,4 +241,65 @@ pub fn mpc_design(nu: usize, n: usize) -> Design {
     d.y_min = vec![-1.0; 2];
     d.y_max = vec![1.0; 2];
     d
+}
+
+/// The QP of a condensed MPC problem after `update` from `x0` (dense, as `CondensedMpc`
+/// hands it to the solver).
+pub fn condensed_qp(model: Model, design: Design, x0: &[f64]) -> Problem {
+    let mut core = Condensed::new(model, design).expect("valid design");
+    core.update(&Params {
+        x0,
+        ..Default::default()
+    })
+    .expect("valid parameters");
+    let (n, m) = (core.n(), core.m());
+    let bound = |v: &[f64]| Some(v.to_vec());
+    Problem::new(
+        dense("P", n, n, core.hessian().to_vec()),
+        Triangle::Full,
+        core.q().to_vec(),
+    )
+    .and_then(|p| {
+        p.with_constraints(
+            dense("A", m, n, core.constraint_matrix().to_vec()),
+            bound(core.l()),
+            bound(core.u()),
+        )
+    })
+    .and_then(|p| p.with_bounds(bound(core.lb()), bound(core.ub())))
+    .expect("condensed problem is valid")
+}
+
+/// Condensed LIP walking QP on one axis over `n` steps of a 1 s preview: cart-table model
+/// (state c, ċ, c̈; jerk input), ZMP output `c − (h/g) c̈` bounded to a ±5 cm box, starting
+/// 3 cm off centre and moving at 0.2 m/s so that the box binds.
+pub fn lip_walking(n: usize) -> Problem {
+    let (dt, h_over_g) = (1.0 / n as f64, 0.66 / 9.81);
+    let a = vec![1.0, dt, dt * dt / 2.0, 0.0, 1.0, dt, 0.0, 0.0, 1.0];
+    let b = vec![dt * dt * dt / 6.0, dt * dt / 2.0, dt];
+    let c = vec![1.0, 0.0, -h_over_g];
+    let dims = Dims {
+        nx: 3,
+        nu: 1,
+        ny: 1,
+        nv: 0,
+    };
+    let model = Model::new(dims, 1, a, b, c, Vec::new(), Vec::new()).expect("valid model");
+    let mut design = Design::new(n, vec![1.0]);
+    design.r = vec![1e-6];
+    design.y_min = vec![-0.05];
+    design.y_max = vec![0.05];
+    condensed_qp(model, design, &[0.03, 0.2, 0.0])
+}
+
+/// Input-constrained MPC: [`mpc_model`] (AFTI-16 for nx 4, nu 2) with inputs bounded by
+/// `u_max` and the outputs by ±1, from a state that makes both bind.
+pub fn input_constrained_mpc(nx: usize, nu: usize, n: usize, u_max: f64) -> Problem {
+    let mut design = mpc_design(nu, n);
+    design.u_min = vec![-u_max; nu];
+    design.u_max = vec![u_max; nu];
+    let x0: Vec<f64> = (0..nx)
+        .map(|i| if i % 2 == 0 { 0.8 } else { -0.5 })
+        .collect();
+    condensed_qp(mpc_model(nx, nu, 1, 3), design, &x0)
 }

@@ -383,7 +383,7 @@ impl Gpad {
     /// primal makes the dual unbounded, and the iterates then run off along a direction d with
     /// Gᵀd = Eᵀμ and support σ(d) − eᵀμ < 0 (Farkas; μ = 0 without equalities). Costs one
     /// application of the dual Hessian H per check. Returns the certificate in the user's
-    /// units (−μ on the equality rows) when δᵀHδ = ‖M̃ᵀδ‖² ≤ εL‖δ‖² and
+    /// units (−μ on the equality rows) when δᵀHδ = ‖M̃ᵀδ‖² ≤ ε²L‖δ‖² and
     /// σ(δ) − eᵀμ < −ε‖δ‖∞, where eᵀμ = g₀ᵀδ.
     fn primal_infeasibility(&mut self, eps: f64) -> Option<Certificate> {
         // δ projected onto the polar of the bounds' recession cone (as OSQP does): a row with
@@ -415,7 +415,10 @@ impl Gpad {
         }
         self.op.mul(&mut self.chol, &d, &mut hd);
         let curv: f64 = d.iter().zip(&hd).map(|(a, b)| a * b).sum();
-        let flat = curv <= eps * self.lipschitz * sq;
+        // ‖M̃ᵀδ‖ ≤ ε‖M̃ᵀ‖‖δ‖ (‖M̃ᵀ‖² ≤ L): Gᵀδ ≈ 0 relative to the data, as OSQP asks of
+        // ‖Aᵀδ‖. With ε in place of ε² a direction of 0.3 % relative curvature passed, and
+        // feasible problems whose duals converge slowly were reported infeasible.
+        let flat = curv <= eps * eps * self.lipschitz * sq;
         let cert = if norm == 0.0 || !flat || support >= -eps * norm {
             None
         } else {
