@@ -90,6 +90,29 @@ def test_semidefinite_p_is_non_convex():
     assert "admm" in sol.extras["message"]
 
 
+def _solve_within_bound(p, q, n, *constraints):
+    """GPAD on a box-bounded QP (plus ``A, l, u`` if given): the a-priori bound exists and the
+    cold solve stays within it."""
+    solver = ferroqp.Solver(
+        p,
+        q,
+        *constraints,
+        lb=-np.ones(n),
+        ub=np.ones(n),
+        method="gpad",
+        eps_abs=1e-6,
+        eps_rel=0.0,
+        max_iter=10**7,
+        warm_start=False,
+    )
+    bound = solver.iteration_bound(1e-6)
+    assert bound is not None
+    res = solver.solve()
+    assert res.status == "solved"
+    assert res.iterations <= bound
+    return res
+
+
 @pytest.mark.parametrize("seed", range(8))
 def test_iterations_within_bound_on_condensed_mpc(seed):
     rng = np.random.default_rng(seed)
@@ -98,22 +121,7 @@ def test_iterations_within_bound_on_condensed_mpc(seed):
     n = horizon * nu
     for _ in range(3):
         x0 = 5.0 * rng.standard_normal(nx)
-        solver = ferroqp.Solver(
-            p,
-            f @ x0,
-            lb=-np.ones(n),
-            ub=np.ones(n),
-            method="gpad",
-            eps_abs=1e-6,
-            eps_rel=0.0,
-            max_iter=10**7,
-            warm_start=False,
-        )
-        bound = solver.iteration_bound(1e-6)
-        assert bound is not None
-        res = solver.solve()
-        assert res.status == "solved"
-        assert res.iterations <= bound
+        _solve_within_bound(p, f @ x0, n)
 
 
 @pytest.mark.parametrize("seed", range(8))
@@ -129,25 +137,8 @@ def test_iterations_within_bound_on_condensed_mpc_with_equalities(seed):
         e_mat[j, j::nu] = 0.9 ** np.arange(horizon)
     for _ in range(3):
         x0 = 5.0 * rng.standard_normal(nx)
-        solver = ferroqp.Solver(
-            p,
-            f @ x0,
-            e_mat,
-            0.3 * np.tanh(x0[:nu]),
-            0.3 * np.tanh(x0[:nu]),
-            lb=-np.ones(n),
-            ub=np.ones(n),
-            method="gpad",
-            eps_abs=1e-6,
-            eps_rel=0.0,
-            max_iter=10**7,
-            warm_start=False,
-        )
-        bound = solver.iteration_bound(1e-6)
-        assert bound is not None
-        res = solver.solve()
-        assert res.status == "solved"
-        assert res.iterations <= bound
+        rhs = 0.3 * np.tanh(x0[:nu])
+        res = _solve_within_bound(p, f @ x0, n, e_mat, rhs, rhs)
         np.testing.assert_allclose(e_mat @ res.x, 0.3 * np.tanh(x0[:nu]), atol=1e-9)
 
 

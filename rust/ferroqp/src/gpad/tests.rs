@@ -302,16 +302,8 @@ fn infeasible_with_eliminated_equality_has_a_certificate() {
         .unwrap();
     let mut g = Gpad::new(pr, Settings::default()).unwrap();
     assert_eq!(g.eq.len(), 1);
-    let sol = g.solve();
-    assert_eq!(sol.status, Status::PrimalInfeasible);
-    let Some(crate::Certificate::PrimalInfeasible { y, y_box }) = sol.certificate else {
-        panic!("no certificate")
-    };
     // Aᵀy + y_box ≈ 0 and the support 3y + Σ max(y_box, 0) < 0.
-    assert!(
-        (y[0] + y_box[0]).abs() < 1e-3 && (y[0] + y_box[1]).abs() < 1e-3,
-        "{y:?} {y_box:?}"
-    );
+    let (y, y_box) = one_row_certificate(g.solve());
     let support = 3.0 * y[0] + y_box.iter().map(|v| v.max(0.0)).sum::<f64>();
     assert!(support < 0.0, "{support}");
 }
@@ -417,15 +409,21 @@ fn detects_primal_infeasibility_with_a_certificate() {
     .unwrap()
     .with_bounds(Some(vec![0.0, 0.0]), Some(vec![1.0, 1.0]))
     .unwrap();
-    let sol = Gpad::new(pr, Settings::default()).unwrap().solve();
+    // Aᵀy + y_box ≈ 0, with y < 0 on the violated lower side.
+    let (y, _) = one_row_certificate(Gpad::new(pr, Settings::default()).unwrap().solve());
+    assert!(y[0] < 0.0);
+}
+
+/// The certificate of an infeasible QP with one row `x₀ + x₁` and two bounded variables:
+/// checks the status and `Aᵀy + y_box ≈ 0`.
+fn one_row_certificate(sol: crate::Solution) -> (Vec<f64>, Vec<f64>) {
     assert_eq!(sol.status, Status::PrimalInfeasible);
     let Some(crate::Certificate::PrimalInfeasible { y, y_box }) = sol.certificate else {
         panic!("no certificate")
     };
-    // Aᵀy + y_box ≈ 0, with y < 0 on the violated lower side.
     assert!(
         (y[0] + y_box[0]).abs() < 1e-3 && (y[0] + y_box[1]).abs() < 1e-3,
         "{y:?} {y_box:?}"
     );
-    assert!(y[0] < 0.0);
+    (y, y_box)
 }
