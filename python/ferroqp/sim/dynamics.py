@@ -99,6 +99,7 @@ class InverseDynamicsWBC:
         self._jp, self._jr = np.zeros((3, nv)), np.zeros((3, nv))
         self._jpd, self._jrd = np.zeros((3, nv)), np.zeros((3, nv))
         self._jc_prev: FloatArray | None = None
+        self._joint_rows = np.eye(nv)[6:]  # selects q̈ of the joints (posture task)
         # The QP's contact points: the corners of the sole rectangle (FootGeometry, the one
         # the footstep plan uses) shrunk by ``sole_margin``, at the height of the bottom of
         # the sole spheres. The net wrench fixes the centre of pressure, so the real one
@@ -184,9 +185,7 @@ class InverseDynamicsWBC:
             weights.append(np.ones(6))
 
         a_post = _pd(self.posture_gain, self.q_nominal - d.qpos[7:], -qd[6:])
-        posture = np.zeros((nv - 6, nv))
-        posture[:, 6:] = np.eye(nv - 6)
-        rows.append(posture)
+        rows.append(self._joint_rows)
         rhs.append(a_post)
         weights.append(np.full(nv - 6, self.posture_weight))
 

@@ -1,9 +1,12 @@
-"""Closed-loop walking of the MuJoCo G1: gait generator → whole-body kinematics → servos.
+"""Closed-loop walking of the MuJoCo G1: gait generator → whole-body tracker → servos.
 
-Every control tick (``δ`` = 10 ms) the gait generator is re-solved from the measured CoM
-position and velocity; the ZMP (IS-MPC) or CoM acceleration (preview) state is the
-generator's own, because it is an input integrator rather than a measured quantity. The
-physics steps at the model's timestep in between.
+Every control tick (``δ`` = 10 ms) the gait generator (IS-MPC or preview control) is
+re-solved from its own LIP state, blended with the measured CoM state by
+``WalkConfig.state_feedback`` (0 by default: the measured-state variant falls after pushes,
+see the README). The measured robot closes the loop through the tracker: the
+inverse-dynamics QP (:mod:`.dynamics`) feeds back the CoM, torso and foot errors on the
+measured state, and with automatic footsteps the measured capture-point error offsets the
+candidate footsteps. The physics steps at the model's timestep in between.
 """
 
 from __future__ import annotations
@@ -110,7 +113,7 @@ class WalkConfig:
 
 @dataclass
 class WalkLog:
-    """Per-tick records of a walk (arrays after :meth:`finish`)."""
+    """Per-tick records of a walk, from plan time 0 on."""
 
     t: list[float] = field(default_factory=list)
     com: list[FloatArray] = field(default_factory=list)

@@ -50,7 +50,7 @@ pub(crate) fn upper_bound(v: f64) -> f64 {
 }
 
 /// Validates a warm-start vector of the expected length.
-pub(crate) fn check_start(arg: &'static str, v: &[f64], len: usize) -> Result<()> {
+fn check_start(arg: &'static str, v: &[f64], len: usize) -> Result<()> {
     if v.len() != len {
         return Err(Error::problem(
             arg,
@@ -348,6 +348,36 @@ impl Problem {
     /// (a factorization of `P + τI`, τ = 1e-8·max|P|).
     pub fn check_convex(&self) -> Result<()> {
         check_convex(&self.p)
+    }
+
+    /// Support function of the bounds at the duals, `Σ max(y,0)·u + min(y,0)·l` over the
+    /// rows and the variables (±1e20 bounds count as infinite): the dual term of the duality
+    /// gap, and negative for a primal-infeasibility certificate.
+    pub(crate) fn bound_support(&self, y: &[f64], y_box: &[f64]) -> f64 {
+        let term = |v: f64, lo: f64, hi: f64| {
+            if v > 0.0 {
+                v * upper_bound(hi)
+            } else if v < 0.0 {
+                v * lower_bound(lo)
+            } else {
+                0.0
+            }
+        };
+        let rows = (0..self.m()).map(|i| term(y[i], self.l[i], self.u[i]));
+        let vars = (0..self.n()).map(|j| term(y_box[j], self.lb[j], self.ub[j]));
+        rows.chain(vars).sum()
+    }
+
+    /// Validates a warm start: `x` of length n and `y` (duals of the rows of A) of length
+    /// m, both finite.
+    pub(crate) fn check_warm_start(&self, x: Option<&[f64]>, y: Option<&[f64]>) -> Result<()> {
+        if let Some(x) = x {
+            check_start("x", x, self.n())?;
+        }
+        if let Some(y) = y {
+            check_start("y", y, self.m())?;
+        }
+        Ok(())
     }
 
     pub fn n(&self) -> usize {

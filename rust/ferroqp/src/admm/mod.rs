@@ -15,7 +15,7 @@ mod scaling;
 
 use crate::error::Result;
 use crate::matrix::{CscMatrix, Matrix};
-use crate::problem::{check_start, lower_bound, upper_bound};
+use crate::problem::{lower_bound, upper_bound};
 use crate::{Certificate, PolishStatus, Problem, QpMethod, Settings, Solution, Status, Triangle};
 use constraints::Constraints;
 use kkt::{Kkt, KktFailure};
@@ -628,13 +628,8 @@ impl QpMethod for Admm {
     /// Sets the starting point (unscaled). `y` holds the duals of `l ≤ Ax ≤ u`; missing parts
     /// start at zero.
     fn warm_start(&mut self, x: Option<&[f64]>, y: Option<&[f64]>) -> Result<()> {
+        self.problem.check_warm_start(x, y)?;
         let (n, m) = (self.problem.n(), self.problem.m());
-        if let Some(x) = x {
-            check_start("x", x, n)?;
-        }
-        if let Some(y) = y {
-            check_start("y", y, m)?;
-        }
         if !self.primed {
             self.work.x.fill(0.0);
             self.work.y.fill(0.0);

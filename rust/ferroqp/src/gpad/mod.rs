@@ -28,7 +28,7 @@ mod operator;
 use crate::error::{Error, Result};
 use crate::linalg::DenseCholesky;
 use crate::matrix::Matrix;
-use crate::problem::{check_start, lower_bound, upper_bound};
+use crate::problem::{lower_bound, upper_bound};
 use crate::{Certificate, PolishStatus, Problem, QpMethod, Settings, Solution, Status, Triangle};
 use bound::BoundData;
 use equality::Equalities;
@@ -762,13 +762,8 @@ impl QpMethod for Gpad {
     /// the variable bounds come from stationarity at `x` (y_box = −(Px + q + Aᵀy), kept where
     /// x is at the bound its sign points to) when `x` is given, and are kept from the previous solve otherwise.
     fn warm_start(&mut self, x: Option<&[f64]>, y: Option<&[f64]>) -> Result<()> {
+        self.problem.check_warm_start(x, y)?;
         let (n, m) = (self.problem.n(), self.problem.m());
-        if let Some(x) = x {
-            check_start("x", x, n)?;
-        }
-        if let Some(y) = y {
-            check_start("y", y, m)?;
-        }
         if self.failure.is_some() {
             return Ok(());
         }

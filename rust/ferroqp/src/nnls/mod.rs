@@ -48,7 +48,7 @@ use crate::admm::polish::{self, Active};
 use crate::error::{Error, Result};
 use crate::linalg::DenseCholesky;
 use crate::matrix::Matrix;
-use crate::problem::{check_start, lower_bound, upper_bound};
+use crate::problem::{lower_bound, upper_bound};
 use crate::settings::DEFAULT_MAX_ITER;
 use crate::{Certificate, PolishStatus, Problem, QpMethod, Settings, Solution, Status, Triangle};
 use lawson_hanson::{ActiveSet, Outcome};
@@ -305,20 +305,7 @@ impl Nnls {
             .iter()
             .zip(&y_box)
             .fold(0.0f64, |a, (u, v)| a.max((u + v).abs()));
-        let pr = &self.problem;
-        let support = |v: f64, lo: f64, hi: f64| {
-            if v > 0.0 {
-                v * upper_bound(hi)
-            } else if v < 0.0 {
-                v * lower_bound(lo)
-            } else {
-                0.0
-            }
-        };
-        let s: f64 = (0..m)
-            .map(|i| support(y[i], pr.l()[i], pr.u()[i]))
-            .chain((0..n).map(|j| support(y_box[j], pr.lb()[j], pr.ub()[j])))
-            .sum();
+        let s = self.problem.bound_support(&y, &y_box);
         let eps = self.settings.eps_prim_inf;
         (s.is_finite() && s < -eps && residual <= eps * (-s).max(1.0))
             .then_some(Certificate::PrimalInfeasible { y, y_box })
@@ -440,19 +427,7 @@ impl Nnls {
                     .max(inf(&sol.y_box));
         // Duality gap |xᵀPx + qᵀx + support of the bounds at the duals|, as qpsolvers and
         // qpbenchmark measure it.
-        let support = |v: f64, lo: f64, hi: f64| {
-            if v > 0.0 {
-                v * upper_bound(hi)
-            } else if v < 0.0 {
-                v * lower_bound(lo)
-            } else {
-                0.0
-            }
-        };
-        let sup: f64 = (0..m)
-            .map(|i| support(sol.y[i], pr.l()[i], pr.u()[i]))
-            .chain((0..n).map(|j| support(sol.y_box[j], pr.lb()[j], pr.ub()[j])))
-            .sum();
+        let sup = pr.bound_support(&sol.y, &sol.y_box);
         let xpx: f64 = sol.x.iter().zip(&px).map(|(a, b)| a * b).sum();
         let qx: f64 = sol.x.iter().zip(pr.q()).map(|(a, b)| a * b).sum();
         let gap = (xpx + qx + sup).abs();
@@ -834,13 +809,8 @@ impl QpMethod for Nnls {
     /// A), gives the starting active set: rows with `y_i ≠ 0` on the side of its sign, and
     /// variables of `x` at a bound.
     fn warm_start(&mut self, x: Option<&[f64]>, y: Option<&[f64]>) -> Result<()> {
-        let (n, m) = (self.problem.n(), self.problem.m());
-        if let Some(x) = x {
-            check_start("x", x, n)?;
-        }
-        if let Some(y) = y {
-            check_start("y", y, m)?;
-        }
+        self.problem.check_warm_start(x, y)?;
+        let m = self.problem.m();
         if !self.primed {
             self.center.fill(0.0);
             self.start.clear();
