@@ -117,24 +117,24 @@ impl Model {
         }
     }
 
+    /// Stage `k`'s block of a stacked matrix with `rows × cols` blocks.
+    fn block<'a>(&self, stacked: &'a [f64], rows: usize, cols: usize, k: usize) -> &'a [f64] {
+        let s = rows * cols;
+        &stacked[self.stage(k) * s..][..s]
+    }
     pub(super) fn a(&self, k: usize) -> &[f64] {
-        let s = self.dims.nx * self.dims.nx;
-        &self.a[self.stage(k) * s..][..s]
+        self.block(&self.a, self.dims.nx, self.dims.nx, k)
     }
     pub(super) fn b(&self, k: usize) -> &[f64] {
-        let s = self.dims.nx * self.dims.nu;
-        &self.b[self.stage(k) * s..][..s]
+        self.block(&self.b, self.dims.nx, self.dims.nu, k)
     }
     pub(super) fn c(&self, k: usize) -> &[f64] {
-        let s = self.dims.ny * self.dims.nx;
-        &self.c[self.stage(k) * s..][..s]
+        self.block(&self.c, self.dims.ny, self.dims.nx, k)
     }
     pub(super) fn d(&self, k: usize) -> &[f64] {
-        let s = self.dims.ny * self.dims.nu;
-        &self.d[self.stage(k) * s..][..s]
+        self.block(&self.d, self.dims.ny, self.dims.nu, k)
     }
     pub(super) fn e(&self, k: usize) -> &[f64] {
-        let s = self.dims.nx * self.dims.nv;
-        &self.e[self.stage(k) * s..][..s]
+        self.block(&self.e, self.dims.nx, self.dims.nv, k)
     }
 }
