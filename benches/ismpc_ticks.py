@@ -2,8 +2,10 @@
 
 The walking demo's gait QP, solved every control tick (δ = 10 ms) of a closed loop on the
 exact LIP: the default course (0.2 m/s straight, 1 s initial double support, then 20 steps).
-Reports, per QP method, the median and p99 of `Solver.solve()` wall time per tick (the
-generator's Python work per tick, building the vectors, is timed separately as "tick").
+Reports, per QP method, the median and p99 of `Solver.solve()` wall time per tick, of the
+`Solver.update` calls before it (with footstep variables the constraint matrix changes every
+tick, so this includes a numeric refactorization), and of the whole tick (adding the
+generator's Python work, building the vectors).
 
     .venv/bin/python benches/ismpc_ticks.py [--seconds 11] [--methods admm,nnls,gpad]
 """
@@ -22,20 +24,23 @@ def run(method: str, auto: bool, seconds: float) -> dict[str, float]:
     plan = plan_from_velocity(0.2, 0.0, 0.0, seconds + 4.0)
     mpc = ISMPC(plan, eta_of(0.64), auto_footsteps=auto, method=method)
     x = np.zeros((2, 3))
-    solve, tick, failed = [], [], 0
+    solve, update, tick, failed = [], [], [], 0
     for k in range(round(seconds / mpc.delta)):
         t0 = time.perf_counter()
         step = mpc.solve(k * mpc.delta, x)
         tick.append((time.perf_counter() - t0) * 1e6)
         solve.append(step.solve_time_us)
+        update.append(step.update_time_us)
         failed += step.status not in ("solved", "solved_inaccurate")
         x = step.next_state
-    s, w = np.array(solve), np.array(tick)
+    s, u, w = np.array(solve), np.array(update), np.array(tick)
     return {
         "n": 2 * mpc.C + 2 * mpc.M,
         "rows": 2 * mpc.C + 2 + 2 * mpc.M,  # ZMP boxes, stability, kinematic limits
         "median": float(np.median(s)),
         "p99": float(np.percentile(s, 99)),
+        "update": float(np.median(u)),
+        "both": float(np.median(s + u)),
         "tick": float(np.median(w)),
         "unsolved": failed,
         "ticks": len(s),
@@ -47,15 +52,19 @@ def main() -> None:
     ap.add_argument("--seconds", type=float, default=11.0)
     ap.add_argument("--methods", default="admm,nnls,gpad")
     args = ap.parse_args()
-    print("| QP | method | n | rows | solve median µs | solve p99 µs | tick median µs | unsolved |")
-    print("|---|---|---|---|---|---|---|---|")
+    print(
+        "| QP | method | n | rows | solve median µs | solve p99 µs | update median µs "
+        "| update + solve median µs | tick median µs | unsolved |"
+    )
+    print("|---|---|---|---|---|---|---|---|---|---|")
     for auto in (False, True):
         for method in args.methods.split(","):
             r = run(method, auto, args.seconds)
             name = "footsteps as variables" if auto else "fixed footsteps"
             print(
                 f"| {name} | {method} | {r['n']} | {r['rows']} | {r['median']:.0f} | "
-                f"{r['p99']:.0f} | {r['tick']:.0f} | {r['unsolved']}/{r['ticks']} |",
+                f"{r['p99']:.0f} | {r['update']:.0f} | {r['both']:.0f} | {r['tick']:.0f} | "
+                f"{r['unsolved']}/{r['ticks']} |",
                 flush=True,
             )
 

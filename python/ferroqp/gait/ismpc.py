@@ -64,6 +64,10 @@ class MPCStep:
     zmp_plan: FloatArray
     """Predicted ZMP over the control horizon, shape (C, 2)."""
     solve_time_us: float
+    """Wall time of ``Solver.solve()``."""
+    update_time_us: float
+    """Wall time of the ``Solver.update`` calls before it: the vectors, and the constraint
+    matrix (a numeric refactorization) when its values changed."""
     status: str
     stability_violation: FloatArray
     """The stability constraint's slack per axis (m; zeros when the constraint is hard)."""
@@ -156,6 +160,7 @@ class ISMPC:
         self.M = self._max_free_steps() if self.auto else 0
         self._build(method, settings)
         self._prev_x: FloatArray | None = None
+        self._prev_y: FloatArray | None = None
         self._prev_first_free = -1
 
     # --- structure -------------------------------------------------------------------
@@ -163,6 +168,24 @@ class ISMPC:
     def _max_free_steps(self) -> int:
         shortest = float(np.min(np.diff(self.plan.starts[1:]))) if len(self.plan) > 2 else 1.0
         return math.ceil(self.C * self.delta / shortest) + 2
+
+    def _footstep_pattern(self) -> npt.NDArray[np.bool_]:
+        """``mask[i, m]``: ZMP sample ``i`` may involve free footstep ``m`` at some control
+        tick (multiples of δ) of the plan, widened by one footstep each way for ticks off the
+        grid."""
+        C, M, d = self.C, self.M, self.delta
+        ticks = math.ceil(self.plan.end() / d) + 1
+        grid = d * np.arange(ticks + C + 1)
+        ph = support_phase(self.plan, grid)
+        first = np.array([self.landed(k * d) + 1 for k in range(ticks)])
+        mask = np.zeros((C, M), dtype=bool)
+        for i in range(C):
+            for idx in (ph.a, ph.b):
+                m = idx[i + 1 : i + 1 + ticks] - first
+                for shift in (-1, 0, 1):
+                    ok = (m + shift >= 0) & (m + shift < M)
+                    mask[i, m[ok] + shift] = True
+        return mask
 
     def _build(self, method: str, settings: dict[str, Any]) -> None:
         C, M = self.C, self.M
@@ -174,13 +197,16 @@ class ISMPC:
         blocks = [Pz, Pz] + ([2 * self.beta * sp.eye(2 * M)] if M else [])
         blocks += [2 * self.slack * sp.eye(2)] if ns else []
         P = sp.block_diag(blocks).tocsc()
-        # Fixed sparsity pattern: every ZMP row may involve every footstep variable, so the
-        # pattern survives the footsteps shifting through the horizon (values may be zero).
+        # Fixed sparsity pattern: each ZMP row holds the footstep variables it can involve at
+        # any tick of the plan (values may be zero), so the pattern survives the footsteps
+        # shifting through the horizon while the KKT factor stays banded.
+        self._foot_mask = self._footstep_pattern() if M else np.zeros((C, 0), dtype=bool)
         rows, cols = [], []
         for i in range(C):
+            ms = np.flatnonzero(self._foot_mask[i])
             for r in (2 * i, 2 * i + 1):
-                rows += [r, r] + [r] * (2 * M)
-                cols += [i, C + i] + list(range(2 * C, 2 * C + 2 * M))
+                rows += [r] * (2 + 2 * len(ms))
+                cols += [i, C + i] + list(2 * C + ms) + list(2 * C + M + ms)
         ncon = 2 * C
         stab = ncon
         ncon += 2
@@ -211,7 +237,15 @@ class ISMPC:
             -np.ones(ncon),
             np.ones(ncon),
             method=method,
-            **{"eps_abs": 1e-5, "eps_rel": 1e-5, "max_iter": 20000, **settings},
+            **{
+                "eps_abs": 1e-5,
+                "eps_rel": 1e-5,
+                "max_iter": 20000,
+                # Warm starts converge in a few iterations, so check often; polish only as
+                # the early exit (the tolerance suffices; a polish costs two ADMM solves).
+                **({"check_termination": 5, "polish_converged": False} if method == "admm" else {}),
+                **settings,
+            },
         )
         self._A_vals: FloatArray | None = None
         self._bounds: tuple[FloatArray, FloatArray, FloatArray] | None = None  # q, l, u
@@ -270,6 +304,10 @@ class ISMPC:
                 wfoot[np.flatnonzero(free), m[free]] += wt[free]
             fixed = ~free
             const[fixed] += wt[fixed, None] * plan.poses[idx[fixed], :2]
+        if M and np.any(wfoot[~self._foot_mask]):
+            raise RuntimeError(
+                "the footstep plan's timing changed after ISMPC was built: build a new ISMPC"
+            )
         # Values are filled into a dense scratch matrix and read off at the fixed pattern.
         Ad = np.zeros((self._ncon, self._n))
         ii = np.arange(C)
@@ -309,21 +347,24 @@ class ISMPC:
         if M:
             self._kinematic_rows(first_free, Ad, lo, hi, q, offset)
         a_vals = Ad[self._rows, self._cols]
+        t0 = time.perf_counter()
         if self._A_vals is None or not np.array_equal(a_vals, self._A_vals):
-            self._solver.update(A=self._csc(a_vals))
+            self._solver.update(q=q, l=lo, u=hi, A=self._csc(a_vals))
             self._A_vals = a_vals
-        self._solver.update(q=q, l=lo, u=hi)
+        else:
+            self._solver.update(q=q, l=lo, u=hi)
+        update_us = (time.perf_counter() - t0) * 1e6
         self._bounds = (q, lo, hi)
         guess = self._warm_start(first_free, z0)
         t0 = time.perf_counter()
         res = self._solver.solve()
         solve_us = (time.perf_counter() - t0) * 1e6
-        x = res.x
-        if str(res.status) != "solved" or not np.all(np.isfinite(x)):
-            # Infeasible (the measured state left the region from which the stability
-            # constraint can be met) or unsolved: keep the previous plan, shifted by a tick.
-            x = guess
+        solved = str(res.status) == "solved" and bool(np.all(np.isfinite(res.x)))
+        # Infeasible (the measured state left the region from which the stability constraint
+        # can be met) or unsolved: keep the previous plan, shifted by a tick.
+        x = res.x if solved else guess
         self._prev_x, self._prev_first_free = x.copy(), first_free
+        self._prev_y = res.y.copy() if solved else None
         for m in range(min(M, len(plan) - first_free)):
             plan.poses[first_free + m, :2] = x[2 * C + m], x[2 * C + M + m]
         zdot0 = np.array([(x[0] - z0[0]) / self.delta, (x[C] - z0[1]) / self.delta])
@@ -334,6 +375,7 @@ class ISMPC:
             com_acc=eta**2 * (x0[:, 0] - z0),
             zmp_plan=np.column_stack([x[:C], x[C : 2 * C]]),
             solve_time_us=solve_us,
+            update_time_us=update_us,
             status=str(res.status),
             stability_violation=x[self._n - 2 :].copy() if self.slack else np.zeros(2),
         )
@@ -397,29 +439,31 @@ class ISMPC:
                 lo[r], hi[r] = bl + shift, bh + shift
 
     def _warm_start(self, first_free: int, z0: FloatArray) -> FloatArray:
-        if self._prev_x is None:
+        """Start from the previous solution shifted by one sample, primal and (when the last
+        solve succeeded) dual: the duals carry the active set over, which halves the ADMM
+        iterations against a primal-only warm start."""
+        C, px, py = self.C, self._prev_x, self._prev_y
+        slack = np.zeros(2 if self.slack else 0)
+        steps = self._footstep_guess(first_free)
+        if px is None:
+            x = np.concatenate([np.full(C, z0[0]), np.full(C, z0[1]), steps, slack])
+        else:
             x = np.concatenate(
-                [
-                    np.full(self.C, z0[0]),
-                    np.full(self.C, z0[1]),
-                    self._footstep_guess(first_free),
-                    np.zeros(2 if self.slack else 0),
-                ]
+                [px[1:C], px[C - 1 : C], px[C + 1 : 2 * C], px[2 * C - 1 : 2 * C], steps, slack]
             )
+        if py is None:
             self._solver.warm_start(x=x)
             return x
-        C, px = self.C, self._prev_x
-        x = np.concatenate(
-            [
-                px[1:C],
-                px[C - 1 : C],
-                px[C + 1 : 2 * C],
-                px[2 * C - 1 : 2 * C],
-                self._footstep_guess(first_free),
-                np.zeros(2 if self.slack else 0),
-            ]
-        )
-        self._solver.warm_start(x=x)
+        y = np.zeros(self._ncon)
+        y[: 2 * C - 2] = py[2 : 2 * C]  # ZMP rows, two per sample; the new last pair starts at 0
+        y[self._stab : self._stab + 2] = py[self._stab : self._stab + 2]
+        if self.M:
+            # Kinematic rows, two per free footstep, move up as footsteps land.
+            d = 2 * (first_free - self._prev_first_free)
+            kin = py[self._kin : self._kin + 2 * self.M]
+            if 0 <= d < len(kin):
+                y[self._kin : self._kin + len(kin) - d] = kin[d:]
+        self._solver.warm_start(x=x, y=y)
         return x
 
     def _footstep_guess(self, first_free: int) -> FloatArray:

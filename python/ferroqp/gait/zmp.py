@@ -70,29 +70,26 @@ def support_phase(plan: FootstepPlan, times: npt.ArrayLike) -> SupportPhase:
     t = np.atleast_1d(np.asarray(times, dtype=float))
     n = len(plan)
     j = np.clip(np.searchsorted(plan.starts, t, side="right") - 1, 0, n - 1)
-    a = np.empty_like(j)
-    b = np.empty_like(j)
-    s = np.empty_like(t)
-    single = np.zeros(t.shape, dtype=bool)
-    for k, (jk, tk) in enumerate(zip(j, t)):
-        if jk == 0:
-            # Initial double support: hold between the feet, then move onto f_1. Starting at
-            # rest (x_u between the feet) the stability constraint only admits a ZMP that
-            # leaves the middle late enough: its e^{−ηt}-weighted mean must stay near x_u.
-            a[k], b[k] = 0, 1
-            ramp = (tk / plan.starts[1] - INITIAL_HOLD) / (1 - INITIAL_HOLD)
-            s[k] = 0.5 + 0.5 * min(max(ramp, 0.0), 1.0)
-        elif jk == n - 1:  # after the last footstep: settle between the last two feet
-            a[k], b[k] = n - 2, n - 1
-            s[k] = 1.0 - 0.5 * min((tk - plan.starts[jk]) / plan.duration(jk), 1.0)
-        else:
-            dur = plan.duration(jk)
-            tau = (tk - plan.starts[jk]) / dur
-            a[k], b[k] = jk, jk + 1
-            if tau < plan.ss_fraction:
-                s[k], single[k] = 0.0, True
-            else:
-                s[k] = (tau - plan.ss_fraction) / (1.0 - plan.ss_fraction)
+    # plan.duration for every step (the last lasts as long as the one before it).
+    durations = np.ones(n)
+    durations[1:-1] = np.diff(plan.starts[1:])
+    if n > 2:
+        durations[-1] = durations[-2]
+    elapsed = np.minimum((t - plan.starts[j]) / durations[j], 1.0)
+    tau = (t - plan.starts[j]) / durations[j]
+    # Steps in between: single support on f_j, then the region moves from f_j to f_{j+1}.
+    a, b = j.copy(), j + 1
+    single = (tau < plan.ss_fraction) & (j > 0) & (j < n - 1)
+    s = np.where(single, 0.0, (tau - plan.ss_fraction) / (1.0 - plan.ss_fraction))
+    # Initial double support: hold between the feet, then move onto f_1. Starting at rest
+    # (x_u between the feet) the stability constraint only admits a ZMP that leaves the
+    # middle late enough: its e^{−ηt}-weighted mean must stay near x_u.
+    first = j == 0
+    ramp = np.clip((t / plan.starts[1] - INITIAL_HOLD) / (1 - INITIAL_HOLD), 0.0, 1.0)
+    a[first], b[first], s[first] = 0, 1, 0.5 + 0.5 * ramp[first]
+    # After the last footstep: settle between the last two feet.
+    last = (j == n - 1) & ~first
+    a[last], b[last], s[last] = n - 2, n - 1, 1.0 - 0.5 * elapsed[last]
     th_a, th_b = plan.poses[a, 2], plan.poses[b, 2]
     dth = (th_b - th_a + np.pi) % (2 * np.pi) - np.pi
     return SupportPhase(a, b, s, th_a + s * dth, single)

@@ -35,6 +35,10 @@ pub struct Settings {
     pub delta: f64,
     /// Iterative-refinement steps while polishing.
     pub polish_refine_iter: usize,
+    /// ADMM: also polish a solution the iterations reached on their own. Off, polishing is
+    /// only the early exit tried once the active set has settled: fewer factorizations per
+    /// solve, for warm-started loops that need the tolerance and not machine accuracy.
+    pub polish_converged: bool,
     /// Start from the previous solution on repeated solves.
     pub warm_start: bool,
     /// Seconds for setup plus solve; 0 means no limit.
@@ -82,6 +86,7 @@ impl Default for Settings {
             polish: true,
             delta: 1e-6,
             polish_refine_iter: 3,
+            polish_converged: true,
             warm_start: true,
             time_limit: 0.0,
             check_termination: 25,
@@ -239,6 +244,7 @@ by_name! {
     polish: Bool,
     delta: Float,
     polish_refine_iter: Int,
+    polish_converged: Bool,
     warm_start: Bool,
     time_limit: Float,
     check_termination: Int,

@@ -159,6 +159,11 @@ impl DenseKkt {
 }
 
 impl SparseKkt {
+    /// The KKT matrix's elimination order over `[x; rows of Ā]`.
+    pub fn order(&self) -> &[usize] {
+        self.ldl.perm()
+    }
+
     pub fn factor_nnz(&self) -> usize {
         self.ldl.factor_nnz()
     }

@@ -426,6 +426,10 @@ impl Admm {
             (&self.work.x, &self.work.y),
             s.delta,
             s.polish_refine_iter,
+            match &self.kkt {
+                Kkt::Sparse(k) => Some(k.order()),
+                Kkt::Dense(_) => None,
+            },
         ) else {
             return false;
         };
@@ -760,7 +764,13 @@ impl QpMethod for Admm {
                 status = Status::SolvedInaccurate;
             }
         }
-        if s.polish && status.has_solution() && polish_status == PolishStatus::NotRun {
+        // Converged by the iterations alone: polished for accuracy only if asked to be.
+        let final_polish = s.polish_converged || status != Status::Solved;
+        if s.polish
+            && final_polish
+            && status.has_solution()
+            && polish_status == PolishStatus::NotRun
+        {
             guess_active(
                 &self.work.z,
                 &self.work.y,

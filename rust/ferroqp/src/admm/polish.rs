@@ -27,6 +27,29 @@ pub(crate) fn guess_active(z: &[f64], y: &[f64], l: &[f64], u: &[f64], out: &mut
     }
 }
 
+/// `order` (over `[x; rows]`) restricted to `x` and the active rows, renumbered as the reduced
+/// KKT matrix numbers them: variables first, then the active rows in row order.
+fn restrict_order(order: &[usize], n: usize, active: &[Active]) -> Vec<usize> {
+    let mut index = vec![usize::MAX; active.len()];
+    let mut k = n;
+    for (r, a) in active.iter().enumerate() {
+        if *a != Active::Inactive {
+            index[r] = k;
+            k += 1;
+        }
+    }
+    order
+        .iter()
+        .filter_map(|&i| {
+            if i < n {
+                Some(i)
+            } else {
+                Some(index[i - n]).filter(|&v| v != usize::MAX)
+            }
+        })
+        .collect()
+}
+
 /// A polished primal-dual point, in the scaled space.
 pub(crate) struct Polished {
     pub x: Vec<f64>,
@@ -68,7 +91,9 @@ fn rows_of(cons: &Constraints, n: usize) -> Vec<Vec<(usize, f64)>> {
 /// (`x0`, `y0`): where the active rows are dependent the multipliers are not unique, and
 /// iterative refinement leaves that component where the first solve put it, so it stays near
 /// ADMM's sign-correct multipliers instead of an arbitrary minimum-norm choice. Returns `None`
-/// if the reduced KKT system is singular.
+/// if the reduced KKT system is singular. `order`, the elimination order of a KKT matrix
+/// over `[x; rows]` that contains this one (ADMM's), saves the fill-reducing ordering: the
+/// reduced matrix is its principal submatrix on `x` and the active rows.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn polish(
     p: &Matrix,
@@ -80,6 +105,7 @@ pub(crate) fn polish(
     (x0, y0): (&[f64], &[f64]),
     delta: f64,
     refine_iter: usize,
+    order: Option<&[usize]>,
 ) -> Option<Polished> {
     let n = q.len();
     let rows = rows_of(cons, n);
@@ -124,7 +150,10 @@ pub(crate) fn polish(
         colptr.push(rowind.len());
     }
     let kreg = CscMatrix::new("KKT", dim, dim, colptr, rowind, reg).ok()?;
-    let (mut ldl, map) = SparseLdl::analyze(&kreg);
+    let (mut ldl, map) = match order {
+        Some(order) => SparseLdl::analyze_ordered(&kreg, restrict_order(order, n, active)),
+        None => SparseLdl::analyze(&kreg),
+    };
     for (&slot, &v) in map.iter().zip(kreg.values()) {
         ldl.values_mut()[slot] = v;
     }
@@ -182,4 +211,67 @@ pub(crate) fn polish(
     }
     sol.truncate(n);
     Some(Polished { x: sol, y })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::matrix::DenseMatrix;
+    use crate::test_util::{close, sparse};
+
+    #[test]
+    fn a_given_order_gives_the_same_point_as_amd() {
+        #[rustfmt::skip]
+        let p = DenseMatrix::new("P", 4, 4, vec![
+            4.0, -1.0, 0.0, 0.0,
+            -1.0, 4.0, -1.0, 0.0,
+            0.0, -1.0, 4.0, -1.0,
+            0.0, 0.0, -1.0, 4.0,
+        ]).unwrap();
+        let p = Matrix::Sparse(CscMatrix::from_dense(&p).upper_triangle());
+        let a = sparse(
+            3,
+            4,
+            &[1.0, 1.0, 0.0, 0.0, 0.0, 1.0, 1.0, 0.0, 0.0, 0.0, 1.0, 1.0],
+        );
+        let cons = Constraints::new(a, vec![3]);
+        let (l, u) = ([0.5, -1e20, -1e20, -0.25], [1e20, 1e20, 0.8, 1e20]);
+        let active = [
+            Active::Lower,
+            Active::Inactive,
+            Active::Upper,
+            Active::Lower,
+        ];
+        let q = [1.0, -2.0, 0.5, 0.0];
+        let start = ([0.0; 4], [0.0; 4]);
+        let run = |order| {
+            polish(
+                &p,
+                &q,
+                &cons,
+                &l,
+                &u,
+                &active,
+                (&start.0, &start.1),
+                1e-7,
+                3,
+                order,
+            )
+            .unwrap()
+        };
+        let reference = run(None);
+        // Any order over [x; rows] restricts to a valid order of the reduced system.
+        let order: Vec<usize> = (0..8).rev().collect();
+        assert_eq!(
+            restrict_order(&order, 4, &active),
+            vec![6, 5, 4, 3, 2, 1, 0]
+        );
+        let given = run(Some(&order));
+        close(&given.x, &reference.x, 1e-12);
+        close(&given.y, &reference.y, 1e-12);
+        // The active rows hold at their bounds.
+        assert!((reference.x[0] + reference.x[1] - 0.5).abs() < 1e-9);
+        assert!((reference.x[2] + reference.x[3] - 0.8).abs() < 1e-9);
+        assert!((reference.x[3] + 0.25).abs() < 1e-9);
+    }
 }

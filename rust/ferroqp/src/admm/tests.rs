@@ -35,6 +35,29 @@ fn analytic_inequality_qp_dense_and_sparse() {
 }
 
 #[test]
+fn polish_converged_off_skips_the_final_polish() {
+    // ADMM meets the loose tolerance at its first check, before the active set has been
+    // seen stable, so only the final polish could run.
+    for (flag, expect) in [
+        (true, PolishStatus::Succeeded),
+        (false, PolishStatus::NotRun),
+    ] {
+        let settings = Settings {
+            eps_abs: 1e-3,
+            eps_rel: 1e-3,
+            polish_converged: flag,
+            ..Default::default()
+        };
+        let sol = Admm::new(simplex_problem(sparse), settings)
+            .unwrap()
+            .solve();
+        assert_eq!(sol.status, Status::Solved);
+        assert_eq!(sol.polish, expect);
+        close(&sol.x, &[0.5, 0.5], if flag { 1e-9 } else { 1e-2 });
+    }
+}
+
+#[test]
 fn equality_only() {
     // min ½‖x‖² s.t. x₁ + 2x₂ + 3x₃ = 14: x = 14/14·(1, 2, 3).
     for mk in [dense, sparse] {

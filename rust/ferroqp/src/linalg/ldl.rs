@@ -42,8 +42,15 @@ impl SparseLdl {
     /// Symbolic analysis of the upper-triangular pattern `upper` (square, sorted). Returns the
     /// factor object and, for each stored entry of `upper`, its position in [`Self::values_mut`].
     pub fn analyze(upper: &CscMatrix) -> (Self, Vec<usize>) {
+        Self::analyze_ordered(upper, amd_order(upper))
+    }
+
+    /// [`Self::analyze`] with a given elimination order (`perm[k]` is the original index of
+    /// the `k`-th pivot) instead of AMD's: e.g. a large matrix's order restricted to one of its
+    /// principal submatrices, whose fill it bounds, so the submatrix skips its own ordering.
+    pub fn analyze_ordered(upper: &CscMatrix, perm: Vec<usize>) -> (Self, Vec<usize>) {
         let n = upper.ncols();
-        let perm = amd_order(upper);
+        debug_assert_eq!(perm.len(), n);
         let mut iperm = vec![0; n];
         for (k, &p) in perm.iter().enumerate() {
             iperm[p] = k;
@@ -104,6 +111,10 @@ impl SparseLdl {
 
     pub fn dim(&self) -> usize {
         self.n
+    }
+    /// The elimination order: `perm()[k]` is the original index of the `k`-th pivot.
+    pub fn perm(&self) -> &[usize] {
+        &self.perm
     }
     /// Nonzeros in the factor L (excluding the unit diagonal).
     pub fn factor_nnz(&self) -> usize {

@@ -518,6 +518,7 @@ impl Nnls {
                 (&x, &y),
                 s.delta,
                 s.polish_refine_iter,
+                None,
             ) else {
                 return PolishStatus::Failed;
             };
