@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import qpsolvers
+from conftest import CLARABEL_TIGHT
 from ferroqp.gait import (
     ISMPC,
     TAILS,
@@ -62,6 +64,40 @@ def test_ismpc_turning_and_auto_footsteps() -> None:
     inside, worst = _walk(mpc, 6.0, kick_at=3.0)
     assert inside >= 0.999 and worst < 0.25
     assert not plan.violations()[: mpc.plan.step_index(6.0)]
+
+
+def test_warm_started_ismpc_matches_a_tight_reference() -> None:
+    # The per-tick settings (shifted dual warm start, loose checks, no final polish) still
+    # give the QP's solution: every 50th tick against Clarabel at 1e-10 on the same QP.
+    plan = plan_from_velocity(0.2, 0.0, 0.2, 8.0)
+    mpc = ISMPC(plan, ETA, auto_footsteps=True)
+    x = np.zeros((2, 3))
+    for k in range(400):
+        step = mpc.solve(k * DT, x)
+        assert step.status == "solved"
+        if k % 50 == 25:
+            qp = mpc.last_qp()
+            ref = qpsolvers.solve_problem(
+                qpsolvers.Problem(qp.P, qp.q, qp.G, qp.h, qp.A, qp.b),
+                solver="clarabel",
+                **CLARABEL_TIGHT,
+            )
+            assert ref.found
+            C = mpc.C
+            np.testing.assert_allclose(step.zmp_plan[:, 0], ref.x[:C], atol=1e-5)
+            np.testing.assert_allclose(step.zmp_plan[:, 1], ref.x[C : 2 * C], atol=1e-5)
+        x = step.next_state
+
+
+def test_footstep_pattern_rejects_a_retimed_plan() -> None:
+    plan = plan_from_velocity(0.2, 0.0, 0.0, 8.0)
+    mpc = ISMPC(plan, ETA, auto_footsteps=True)
+    mpc.solve(0.0, np.zeros((2, 3)))
+    # Steps three times as fast bring footsteps into rows that were built without them.
+    plan.starts[2:] = plan.starts[1] + (plan.starts[2:] - plan.starts[1]) / 3
+    with pytest.raises(RuntimeError, match="timing changed"):
+        for k in range(1, 300):
+            mpc.solve(k * DT, np.zeros((2, 3)))
 
 
 def test_jerk_mpc_short_horizon_diverges_where_ismpc_does_not() -> None:
