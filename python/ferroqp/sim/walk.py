@@ -63,6 +63,11 @@ reach, and the margin keeps the measured ZMP inside the planned rectangle."""
 STEP_DEAD_BAND = 0.01
 """Capture-point errors below this (m) are the tracker's business, not the footsteps'."""
 
+STEP_RESOLUTION = 0.003
+"""The footstep offset in use changes only when the new one differs by more than this (m):
+the measured capture point jitters by millimetres from tick to tick, and each change of the
+footstep candidates costs the warm-started gait QP extra iterations (half its median time)."""
+
 STABILITY_SLACK = 1e6
 """Weight of the soft stability constraint when the generator is re-solved from the measured
 state: a real robot's state does not follow the LIP exactly, and with the hard constraint
@@ -207,6 +212,7 @@ class _Generator:
             self.preview.reset(com0[:2])
         self.own = np.column_stack([com0[:2], np.zeros(2)])  # [[c, ċ]_x, [c, ċ]_y]
         self.zmp = com0[:2].copy()  # IS-MPC's ZMP: an input integrator, the generator's own
+        self.offset = np.zeros(2)  # footstep offset in use (see STEP_RESOLUTION)
 
     def step(self, t: float, measured: FloatArray) -> tuple[FloatArray, FloatArray, float]:
         """Advance one tick. Returns the CoM state tracked now (position, velocity and
@@ -219,7 +225,10 @@ class _Generator:
             if self.cfg.auto_footsteps and self.cfg.step_feedback > 0:
                 err = (measured[:, 0] - state[:, 0]) + (measured[:, 1] - state[:, 1]) / self.eta
                 err = np.sign(err) * np.maximum(np.abs(err) - STEP_DEAD_BAND, 0.0)
-                offset = self.cfg.step_feedback * err
+                new = self.cfg.step_feedback * err
+                if np.max(np.abs(new - self.offset)) > STEP_RESOLUTION:
+                    self.offset = new
+                offset = self.offset
             t0 = time.perf_counter()
             res = self.mpc.solve(t, np.column_stack([state, self.zmp]), offset)
             if res.status != "solved" and fb > 0:
