@@ -50,6 +50,9 @@ def test_acceptance(name):
     if name in ("defaults", "preview"):
         assert m["distance_m"] >= 3.0
         assert m["zmp_inside_fraction"] >= 0.95
+    if name == "defaults":
+        # Issue 6's target; the centre-of-pressure task brings it from 0.038 to 0.019 m.
+        assert m["zmp_tracking_rmse_m"] <= 0.02
     if name == "turning":
         assert m["distance_m"] >= 1.5  # the path curves: 0.2 m/s on a circle of radius 1 m
 

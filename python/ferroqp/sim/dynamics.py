@@ -5,13 +5,21 @@ swing-foot pose, support-foot pose — each with a position- and velocity-error 
 but as desired accelerations ``J q̈ + J̇ q̇ = a`` on the *measured* robot, with its
 floating-base dynamics and contact forces:
 
-    minimize   Σ_tasks w ‖J q̈ + J̇ q̇ − a‖² + w_posture ‖q̈_joints − a_posture‖² + ε‖f‖²
+    minimize   Σ_tasks w ‖J q̈ + J̇ q̇ − a‖² + w_posture ‖q̈_joints − a_posture‖²
+               + w_zmp ‖Σ_i (p_i − z_plan)_xy f_i,z / (m g)‖² + ε‖f‖²
     subject to M_base q̈ + h_base = J_c,baseᵀ f      (the unactuated rows of M q̈ + h = Sᵀτ + J_cᵀ f)
                J_support q̈ + J̇_support q̇ = −k v_support   (support feet do not move)
                f_z ≥ f_min, |f_x|, |f_y| ≤ μ f_z     (each sole contact point, pyramid cone)
 
 over ``q̈`` and the forces ``f`` at the four contact points of each support sole. The joint
 torques follow as ``τ = M_joints q̈ + h_joints − J_c,jointsᵀ f``.
+
+The centre-of-pressure task (``w_zmp``) pulls the contact forces' centre of pressure to the
+ZMP the gait generator planned, when the targets carry one. The swing leg's angular
+momentum, which the LIP ignores, otherwise moves the real ZMP 4 cm (RMS) off the plan in the
+sagittal direction. Pinning the centre of pressure makes the rest of the body (arms, torso)
+absorb that momentum. After a push, the CoM feedback needs the centre of pressure off the
+plan, so the task's weight falls with the CoM error: it halves at ``zmp_relax``.
 
 Why not the kinematic scheme alone: the G1's position servos are soft (kp 500 on a 33 kg
 robot whose legs weigh 7.2 kg each), so a kinematic reference is tracked with a lag, and the
@@ -60,6 +68,9 @@ class InverseDynamicsWBC:
     torso_weight, posture_weight :
         Weights of the torso-orientation and posture tasks against the CoM and swing-foot
         tasks (weight 1).
+    zmp_weight, zmp_relax :
+        Weight of the centre-of-pressure task (its error is in metres), and the horizontal
+        CoM error (m) at which that weight halves (``w / (1 + ‖e‖²/zmp_relax²)``).
     friction :
         Friction coefficient of the contact model (the soles' is 0.6; a margin is kept).
     method :
@@ -70,13 +81,15 @@ class InverseDynamicsWBC:
         self,
         robot: G1,
         *,
-        com_gain: float = 80.0,
+        com_gain: float = 120.0,
         foot_gain: float = 300.0,
         torso_gain: float = 200.0,
         posture_gain: float = 20.0,
         com_weight: float = 1.0,
         torso_weight: float = 0.3,
-        posture_weight: float = 1e-3,
+        posture_weight: float = 1e-4,
+        zmp_weight: float = 600.0,
+        zmp_relax: float = 0.01,
         sole_margin: tuple[float, float] = (0.02, 0.01),
         friction: float = 0.5,
         min_normal_force: float = 1.0,
@@ -91,6 +104,12 @@ class InverseDynamicsWBC:
         self.torso_weight, self.posture_weight = torso_weight, posture_weight
         self.friction, self.min_normal_force = friction, min_normal_force
         self.support_damping = support_damping
+        if not (zmp_weight >= 0 and zmp_relax > 0):
+            raise ValueError(
+                f"need zmp_weight >= 0 and zmp_relax > 0, got {zmp_weight}, {zmp_relax}"
+            )
+        self.zmp_weight, self.zmp_relax = zmp_weight, zmp_relax
+        self._weight = float(np.sum(m.body_mass)) * 9.81
         self.q_nominal = bent_knee_posture(robot.joint_qpos)
         self._kp = m.actuator_gainprm[:, 0].copy()
         self._kv = -m.actuator_biasprm[:, 2].copy()
@@ -212,6 +231,15 @@ class InverseDynamicsWBC:
         # Small regularization: q̈ is otherwise free in the null space of every task, and the
         # forces of a foot's four points are redundant.
         P[np.diag_indices(n)] += 1e-6
+        if self.zmp_weight > 0 and targets.zmp is not None and points:
+            # Σ_i (p_i − z)_xy f_i,z is the contact moment about the planned ZMP; per unit of
+            # body weight it is the centre of pressure's offset from the plan, in metres.
+            cop = np.zeros((2, nf))
+            for k, (_, p) in enumerate(points):
+                cop[:, 3 * k + 2] = (p[:2] - targets.zmp) / self._weight
+            e = targets.com[:2] - c[:2]
+            w_zmp = self.zmp_weight / (1.0 + float(e @ e) / self.zmp_relax**2)
+            P[nv:, nv:] += 2.0 * w_zmp * cop.T @ cop
         Aeq = [np.hstack([self._M[:6], -Jc[:, :6].T])]
         beq = [-h[:6]]
         for Js, rs in zip(eq_rows, eq_rhs):

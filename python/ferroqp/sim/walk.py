@@ -5,8 +5,9 @@ re-solved from its own LIP state, blended with the measured CoM state by
 ``WalkConfig.state_feedback`` (0 by default: the measured-state variant falls after pushes,
 see the README). The measured robot closes the loop through the tracker: the
 inverse-dynamics QP (:mod:`.dynamics`) feeds back the CoM, torso and foot errors on the
-measured state, and with automatic footsteps the measured capture-point error offsets the
-candidate footsteps. The physics steps at the model's timestep in between.
+measured state and pulls the centre of pressure to IS-MPC's planned ZMP, and with automatic
+footsteps the measured capture-point error offsets the candidate footsteps. The physics steps
+at the model's timestep in between.
 """
 
 from __future__ import annotations
@@ -146,10 +147,12 @@ def _targets(
     gen: tuple[FloatArray, FloatArray, FloatArray],
     ground: float,
     stance: dict[str, FloatArray],
+    zmp: FloatArray | None = None,
 ) -> TaskTargets:
     """Task targets at plan time ``t`` (``t < 0``: standing on the initial stance): support
     feet where they stand, the swing foot on its trajectory; ``gen`` is the generator's CoM
-    position, velocity and acceleration."""
+    position, velocity and acceleration, ``zmp`` the planned ZMP for the centre-of-pressure
+    task (None: none)."""
     feet = {}
     sw = swing_phase(plan, t) if t >= 0 else None
     swinging = plan.sides[sw[0]] if sw else None
@@ -183,7 +186,7 @@ def _targets(
         if swinging is not None:
             load = {side: float(side != swinging) for side in ("left", "right")}
     com, com_vel, com_acc = gen
-    return TaskTargets(com, com_vel, yaw, feet, load, com_acc)
+    return TaskTargets(com, com_vel, yaw, feet, load, com_acc, zmp)
 
 
 class _Generator:
@@ -321,7 +324,10 @@ def walk(cfg: WalkConfig, *, progress: bool = False, render: bool = False) -> Wa
                 force += [p.fx, p.fy, 0.0]
         d.xfrc_applied[robot.torso, :3] = force
         if dynamic:
-            targets = _targets(plan, t, com_state, ground, stance)
+            # The centre-of-pressure task follows IS-MPC's own plan. Measured, it makes the
+            # preview baseline and the measured-state re-planning fall, so neither gets it.
+            follow = t >= 0 and gen.mpc is not None and cfg.state_feedback == 0
+            targets = _targets(plan, t, com_state, ground, stance, zmp_plan if follow else None)
             tracker.compute(targets, cfg.delta)
             for _ in range(substeps):
                 tracker.apply()

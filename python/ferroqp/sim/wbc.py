@@ -80,6 +80,9 @@ class TaskTargets:
     """side → share of the body weight the foot carries (None: split by the CoM's position).
     A foot with no load is in the air."""
     com_acc: FloatArray = field(default_factory=lambda: np.zeros(3))
+    zmp: FloatArray | None = None
+    """Planned ZMP (x, y) now, for the inverse-dynamics tracker's centre-of-pressure task
+    (None: no such task)."""
 
 
 class WholeBodyKinematics:
