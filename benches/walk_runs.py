@@ -1,7 +1,7 @@
 """The walking runs of issue 6 on the MuJoCo G1, as one Markdown table (needs the sim extra).
 
 Each row is a 20 s `ferroqp walk` with the given options; the columns are its metrics
-(`--json` keys). About 15 s of wall time per row on one core.
+(`--json` keys). About 5 s of wall time per row on one core.
 
     .venv/bin/python benches/walk_runs.py
 """
@@ -21,6 +21,19 @@ RUNS: list[tuple[str, dict]] = [
     ),
     ("--method preview", {"method": "preview"}),
     ("--tracker kinematic", {"tracker": "kinematic"}),
+    ("--state-feedback 1", {"state_feedback": 1.0}),
+    (
+        '--state-feedback 1 --push "t=5.0,fy=20,dur=0.1"',
+        {"state_feedback": 1.0, "pushes": [Push.parse("t=5.0,fy=20,dur=0.1")]},
+    ),
+    (
+        '--state-feedback 1 --auto-footsteps --push "t=5.0,fy=40,dur=0.1"',
+        {
+            "state_feedback": 1.0,
+            "auto_footsteps": True,
+            "pushes": [Push.parse("t=5.0,fy=40,dur=0.1")],
+        },
+    ),
 ]
 
 

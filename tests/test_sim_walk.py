@@ -57,6 +57,15 @@ def test_acceptance(name):
         assert m["distance_m"] >= 1.5  # the path curves: 0.2 m/s on a circle of radius 1 m
 
 
+def test_measured_state_replanning_walks_the_defaults():
+    # IS-MPC re-solved every tick from the measured CoM state (soft stability constraint,
+    # centred ZMP): the default course walks; pushes still make it fall (README).
+    m = walk(WalkConfig(seconds=20.0, state_feedback=1.0)).metrics
+    assert not m["fell"]
+    assert m["distance_m"] >= 3.0
+    assert m["zmp_inside_fraction"] >= 0.95
+
+
 def test_footsteps_adapt_to_the_push():
     calm, pushed = _run("auto").plan, _run("push40_auto").plan
     before = calm.starts < 5.0

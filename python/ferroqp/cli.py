@@ -46,6 +46,7 @@ def _walk(args: argparse.Namespace) -> int:
             pushes=pushes,
             tracker=args.tracker,
             qp_method=args.qp_method,
+            state_feedback=args.state_feedback,
         )
     except ValueError as err:
         print(f"error: {err}")
@@ -136,6 +137,14 @@ def build_parser() -> argparse.ArgumentParser:
         choices=("admm", "nnls", "gpad"),
         default="admm",
         help="ferroqp method for the gait QP (admm)",
+    )
+    walk.add_argument(
+        "--state-feedback",
+        type=float,
+        default=0.0,
+        metavar="W",
+        help="weight 0..1 of the measured CoM state in the state IS-MPC is re-solved from "
+        "(0: its own LIP state; 1: the measured state, which falls after pushes)",
     )
     walk.add_argument("--out", help="directory for the plots")
     walk.add_argument("--json", help="write the metrics as JSON here")

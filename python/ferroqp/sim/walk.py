@@ -75,6 +75,12 @@ state: a real robot's state does not follow the LIP exactly, and with the hard c
 IS-MPC is infeasible from most measured states (the plan it follows keeps the ZMP on the
 support boundary, so millimetres of error leave its feasible set)."""
 
+CENTRING_WEIGHT = 1000.0
+"""IS-MPC's ``zmp_weight`` when it is re-solved from the measured state: the paper's cost
+alone keeps the planned ZMP on the trailing edge of the support region, so the plan from a
+measured state that differs by millimetres has no room to correct it (measured: without it
+the measured-state loop falls at 2 s on the defaults, with it the defaults walk)."""
+
 
 @dataclass
 class WalkConfig:
@@ -208,6 +214,7 @@ class _Generator:
                 auto_footsteps=cfg.auto_footsteps,
                 margin=SOLE_MARGIN,
                 stability_slack=STABILITY_SLACK if cfg.state_feedback > 0 else None,
+                zmp_weight=CENTRING_WEIGHT if cfg.state_feedback > 0 else 0.0,
                 method=cfg.qp_method,
             )
         else:
@@ -324,9 +331,9 @@ def walk(cfg: WalkConfig, *, progress: bool = False, render: bool = False) -> Wa
                 force += [p.fx, p.fy, 0.0]
         d.xfrc_applied[robot.torso, :3] = force
         if dynamic:
-            # The centre-of-pressure task follows IS-MPC's own plan. Measured, it makes the
-            # preview baseline and the measured-state re-planning fall, so neither gets it.
-            follow = t >= 0 and gen.mpc is not None and cfg.state_feedback == 0
+            # The centre-of-pressure task follows IS-MPC's plan. Measured, it makes the preview
+            # baseline fall, so preview control runs without it.
+            follow = t >= 0 and gen.mpc is not None
             targets = _targets(plan, t, com_state, ground, stance, zmp_plan if follow else None)
             tracker.compute(targets, cfg.delta)
             for _ in range(substeps):
