@@ -239,14 +239,14 @@ class _Generator:
                 if np.max(np.abs(new - self.offset)) > STEP_RESOLUTION:
                     self.offset = new
                 offset = self.offset
-            t0 = time.perf_counter()
             res = self.mpc.solve(t, np.column_stack([state, self.zmp]), offset)
+            solve_us = res.solve_time_us
             if res.status != "solved" and fb > 0:
                 # The measured state left the region the stability constraint can hold:
                 # keep walking on the generator's own state.
                 state = self.own
                 res = self.mpc.solve(t, np.column_stack([state, self.zmp]), offset)
-            solve_us = (time.perf_counter() - t0) * 1e6 if fb > 0 else res.solve_time_us
+                solve_us += res.solve_time_us
             self.zmp_plan = self.zmp.copy()
             acc = self.eta**2 * (state[:, 0] - self.zmp)
             self.zmp = res.next_state[:, 2]
