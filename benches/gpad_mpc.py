@@ -3,7 +3,8 @@
 
 Median time per solve over a receding-horizon sequence, eps 1e-6, through qpsolvers (cold:
 every QP solved from scratch). ferroqp is also timed warm through its own API (one Solver,
-update(q, bounds) then solve, warm-started from the previous solve), and with each
+update(q, bounds) then solve, warm-started from the previous solve; and, where every step
+keeps all its output rows, from the previous duals shifted one step), and with each
 ``gpad_form`` / ``gpad_precondition`` choice to back the defaults.
 
     .venv/bin/python benches/gpad_mpc.py --steps 30 [--families lip_ismpc afti16]
@@ -48,8 +49,28 @@ def cold(qps, solver, opts):
     return statistics.median(times)
 
 
-def gpad_warm(qps, **settings):
-    """One Solver over the sequence: update the vectors, solve warm."""
+def step_rows(fam, qp) -> int | None:
+    """Rows per horizon step of each of the two inequality blocks of ``qp`` (upper bounds,
+    then lower bounds of the output constraints), when every step keeps all of them."""
+    if fam.c_c is None or qp.G is None:
+        return None
+    nc = fam.c_c.shape[0]
+    return nc if qp.G.shape[0] == 2 * nc * fam.horizon else None
+
+
+def shift_duals(y, nc: int, horizon: int):
+    """The previous plan's duals moved one step ahead: each inequality block drops its first
+    step and repeats its last; the equality rows keep theirs."""
+    block = nc * horizon
+    out = y.copy()
+    for start in (0, block):
+        out[start : start + block - nc] = y[start + nc : start + block]
+    return out
+
+
+def gpad_warm(qps, fam=None, **settings):
+    """One Solver over the sequence: update the vectors, solve warm (with ``fam``: from the
+    previous solution's duals shifted one step, as an MPC loop passes them)."""
     from ferroqp._convert import from_qpsolvers_form
 
     first = from_qpsolvers_form(*qps[0].problem().unpack()[:8])
@@ -67,14 +88,21 @@ def gpad_warm(qps, **settings):
         max_iter=200_000,
         **settings,
     )
-    times, iters = [], []
+    nc = None if fam is None else step_rows(fam, qps[0])
+    times, iters, y = [], [], None
+
+    def run(c, y):
+        solver.update(q=c.q, l=c.l, u=c.u, lb=c.lb, ub=c.ub)
+        if y is not None:
+            solver.warm_start(y=shift_duals(y, nc, fam.horizon))
+        return solver.solve()
+
     for qp in qps:
         c = from_qpsolvers_form(*qp.problem().unpack()[:8])
-        dt, res = timed(
-            lambda c=c: (solver.update(q=c.q, l=c.l, u=c.u, lb=c.lb, ub=c.ub), solver.solve())[1]
-        )
+        dt, res = timed(lambda c=c, y=y: run(c, y))
         times.append(dt)
         iters.append(res.iterations)
+        y = res.y if nc is not None else None
     return statistics.median(times), statistics.median(iters)
 
 
@@ -86,9 +114,10 @@ def main() -> None:
     print(
         "| family | n | m | "
         + " | ".join(PEERS)
-        + " | gpad warm (iters) | osqp/gpad | form 1/2/3 warm | no precond warm |"
+        + " | gpad warm (iters) | osqp/gpad | gpad shifted (iters) | osqp/shifted"
+        + " | form 1/2/3 warm | no precond warm |"
     )
-    print("|" + "---|" * (len(PEERS) + 7))
+    print("|" + "---|" * (len(PEERS) + 9))
     for name, members in standard_families().items():
         if args.families and name not in args.families:
             continue
@@ -102,13 +131,17 @@ def main() -> None:
             m += 0 if qps[0].A is None else qps[0].A.shape[0]
             t = {s: cold(qps, s, o) for s, o in PEERS.items()}
             tw, it = gpad_warm(qps)
+            shifted = "— | —"
+            if step_rows(fam, qps[0]) is not None:
+                ts, its = gpad_warm(qps, fam)
+                shifted = f"{1e6 * ts:.0f} ({its:.0f}) | {t['osqp'] / ts:.1f}"
             forms = [gpad_warm(qps, gpad_form=k)[0] for k in (1, 2, 3)]
             nop = gpad_warm(qps, gpad_precondition=False)[0]
             us = lambda v: f"{1e6 * v:.0f}"
             print(
                 f"| {name} | {fam.n} | {m} | "
                 + " | ".join(us(t[s]) for s in PEERS)
-                + f" | {us(tw)} ({it:.0f}) | {t['osqp'] / tw:.1f} | "
+                + f" | {us(tw)} ({it:.0f}) | {t['osqp'] / tw:.1f} | {shifted} | "
                 + "/".join(us(v) for v in forms)
                 + f" | {us(nop)} |",
                 flush=True,
