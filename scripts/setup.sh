@@ -4,6 +4,13 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 extras="${1:-}"
+# The sim extra renders `ferroqp walk --video` offscreen through EGL (Mesa): install its
+# Debian packages if they are missing.
+if [[ ",$extras," == *",sim,"* ]] && ! ldconfig -p | grep -q libEGL_mesa; then
+    sudo=""
+    [ "$(id -u)" -ne 0 ] && sudo="sudo"
+    $sudo apt-get update -qq && $sudo apt-get install -y -qq libegl1 libegl-mesa0 libgl1-mesa-dri
+fi
 if [ ! -x .venv/bin/python ]; then
     python3 -m venv .venv
     .venv/bin/python -m pip install -q --upgrade pip

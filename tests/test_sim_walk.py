@@ -24,6 +24,23 @@ def test_cli_walk_writes_exactly_the_issue_keys(tmp_path):
     assert (tmp_path / "plots" / "top_view.png").exists()
 
 
+def test_cli_walk_renders_a_video(tmp_path):
+    # In a subprocess: the CLI picks the headless GL backend before MuJoCo is imported.
+    import subprocess
+    import sys
+
+    import imageio.v2 as imageio
+
+    video = tmp_path / "walk.mp4"
+    cmd = [sys.executable, "-m", "ferroqp", "walk", "--seconds", "0.2", "--video", str(video)]
+    out = subprocess.run(cmd, check=False, capture_output=True, text=True, timeout=300)
+    assert f"video written to {video}" in out.stdout, out.stdout + out.stderr
+    frames = [f for f in imageio.get_reader(video)]  # not list(): its len() is inf
+    # 1 s settling plus 0.2 s walking at 25 frames per second; the robot moves between them.
+    assert len(frames) >= 28 and frames[0].shape == (480, 640, 3)
+    assert np.abs(frames[-1].astype(float) - frames[0]).mean() > 1.0
+
+
 ACCEPTANCE = [
     ("defaults", {}),
     ("turning", {"turn": 0.2}),

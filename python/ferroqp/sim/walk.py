@@ -295,6 +295,10 @@ def walk(cfg: WalkConfig, *, progress: bool = False, render: bool = False) -> Wa
     )
     log = WalkLog()
     renderer = mujoco.Renderer(m, 480, 640) if render else None
+    camera = mujoco.MjvCamera()  # follows the pelvis, from the front left
+    camera.type = mujoco.mjtCamera.mjCAMERA_TRACKING
+    camera.trackbodyid = robot.pelvis
+    camera.distance, camera.azimuth, camera.elevation = 2.6, 135.0, -15.0
     ticks = round((cfg.settle + cfg.seconds) / cfg.delta)
     bar = None
     if progress:
@@ -356,7 +360,7 @@ def walk(cfg: WalkConfig, *, progress: bool = False, render: bool = False) -> Wa
             log.inside.append(zmp is not None and zmp_inside(plan, foot, t, zmp))
             log.solve_us.append(solve_us)
         if renderer is not None and k % 4 == 0:
-            renderer.update_scene(d, camera=-1)
+            renderer.update_scene(d, camera=camera)
             log.frames.append(renderer.render())
         if bar is not None:
             bar.update(1)
