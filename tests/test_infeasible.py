@@ -1,5 +1,7 @@
 """Primal and dual infeasibility are detected and reported (not raised)."""
 
+from pathlib import Path
+
 import ferroqp
 import numpy as np
 import pytest
@@ -202,3 +204,26 @@ def test_feasible_problem_is_not_flagged(rng):
     assert sol.extras["status"] == "solved"
     assert x is not None
     np.testing.assert_allclose(x, np.full(n, 4e-4), atol=1e-6)
+
+
+MM_DIR = Path(__file__).resolve().parents[2] / "shared" / "data" / "maros_meszaros"
+
+
+@pytest.mark.parametrize("name", ["PRIMALC5", "HUES-MOD"])
+@pytest.mark.skipif(not MM_DIR.exists(), reason="Maros-Meszaros data absent")
+def test_feasible_maros_meszaros_problems_are_not_flagged(name):
+    # Both feasible; ADMM used to stop with a false certificate (PRIMALC5 dual infeasible at
+    # iteration 350; HUES-MOD, whose rows have norm 1e-4, primal infeasible at 50).
+    from ferroqp.bench.problems import load_problem
+
+    bench = load_problem(MM_DIR / f"{name}.mat")
+    p = bench.problem
+    problem = ferroqp.Problem(p.P, p.q, p.G, p.h, p.A, p.b, p.lb, p.ub)
+    sol = ferroqp.solve_problem(problem, solver="admm")
+    assert sol.extras["status"] in ("solved", "solved_inaccurate", "max_iterations")
+    if name == "PRIMALC5":
+        assert sol.extras["status"] == "solved"
+        # Clarabel's optimum at 1e-10, objective constant included.
+        x = sol.x
+        obj = 0.5 * x @ (p.P @ x) + p.q @ x + bench.r
+        assert obj == pytest.approx(-427.2323267, rel=1e-6)

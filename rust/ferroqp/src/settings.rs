@@ -277,7 +277,7 @@ mod tests {
         assert!(s.set("polish", SettingValue::Float(1.0)).is_err());
         let e = s.set("nope", SettingValue::Bool(true)).unwrap_err();
         assert!(e.to_string().contains("nope"));
-        assert_eq!(s.entries().len(), 25);
+        assert_eq!(s.entries().len(), 26);
     }
 
     #[test]

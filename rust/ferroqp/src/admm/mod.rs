@@ -28,6 +28,9 @@ const RHO_MAX: f64 = 1e6;
 /// Equality rows get a stiffer penalty.
 const RHO_EQ_FACTOR: f64 = 1e3;
 const DIVISION_TOL: f64 = 1e-30;
+/// How far (∞-norm, unit-normalized) a certificate may move between two checks and still
+/// count as the same one.
+const CERTIFICATE_REPEAT: f64 = 0.05;
 
 /// Scaled residuals at one termination check.
 #[derive(Debug, Clone, Copy, Default)]
@@ -68,6 +71,39 @@ struct Work {
     aty: Vec<f64>,
     active: Vec<Active>,
     active_prev: Vec<Active>,
+    /// The candidate certificates of the previous check (normalized), which a new one must
+    /// repeat before infeasibility is reported.
+    pending_dy: Pending,
+    pending_dx: Pending,
+}
+
+/// A certificate direction seen at one termination check, awaiting confirmation at the next.
+struct Pending {
+    dir: Vec<f64>,
+    seen: bool,
+}
+
+impl Pending {
+    fn new(len: usize) -> Self {
+        Self {
+            dir: vec![0.0; len],
+            seen: false,
+        }
+    }
+
+    /// Whether `dir` (normalized to unit ∞-norm) repeats the pending direction; otherwise it
+    /// becomes the pending one. An infeasible problem's iterate differences converge to a
+    /// fixed certificate, while a feasible problem can meet the certificate tests once, in a
+    /// transient (HUES-MOD at iteration 50, PRIMALC5 at 350, both with OSQP's tests).
+    fn confirm(&mut self, dir: impl Iterator<Item = f64>) -> bool {
+        let mut same = self.seen;
+        for (p, v) in self.dir.iter_mut().zip(dir) {
+            same &= (*p - v).abs() <= CERTIFICATE_REPEAT;
+            *p = v;
+        }
+        self.seen = !same;
+        same
+    }
 }
 
 impl Work {
@@ -85,6 +121,8 @@ impl Work {
             aty: vec![0.0; n],
             active: vec![Active::Inactive; rows],
             active_prev: vec![Active::Inactive; rows],
+            pending_dy: Pending::new(rows),
+            pending_dx: Pending::new(n),
         }
     }
 }
@@ -322,7 +360,8 @@ impl Admm {
         true
     }
 
-    /// A primal infeasibility certificate from δy, OSQP's test.
+    /// A primal infeasibility certificate from δy: OSQP's test, with Aᵀδy also small against
+    /// the iterate's size, repeated at two consecutive checks.
     fn primal_infeasibility(&mut self, eps: f64) -> Option<Certificate> {
         let w = &mut self.work;
         let sc = &self.scaling;
@@ -346,6 +385,7 @@ impl Admm {
             }
         }
         if norm <= DIVISION_TOL || support >= -eps * norm {
+            w.pending_dy.seen = false;
             return None;
         }
         self.cons.mul_t(&w.y_prev, &mut w.aty);
@@ -354,7 +394,16 @@ impl Admm {
             .iter()
             .zip(&sc.d_inv)
             .fold(0.0f64, |a, (v, d)| a.max((v * d).abs()));
-        if at_norm > eps * norm {
+        // Aᵀδy is only nearly zero: the certificate excludes points x with |(Aᵀδy)ᵀx| below
+        // the support gap, which must cover points of the iterate's size. HUES-MOD (rows of
+        // norm 1e-4, solution of norm 1e7) passes the relative test above without it.
+        let x1: f64 = w.x.iter().zip(&sc.d).map(|(v, d)| (v * d).abs()).sum();
+        if at_norm > eps * norm || at_norm * x1 >= -support {
+            w.pending_dy.seen = false;
+            return None;
+        }
+        let dir = w.y_prev.iter().zip(&sc.e).map(|(v, e)| e * v / norm);
+        if !w.pending_dy.confirm(dir) {
             return None;
         }
         let m = self.cons.m();
@@ -370,7 +419,8 @@ impl Admm {
         Some(Certificate::PrimalInfeasible { y, y_box })
     }
 
-    /// A dual infeasibility certificate (unbounded direction) from δx, OSQP's test.
+    /// A dual infeasibility certificate (unbounded direction) from δx: OSQP's test, repeated
+    /// at two consecutive checks.
     fn dual_infeasibility(&mut self, eps: f64) -> Option<Certificate> {
         let w = &mut self.work;
         let sc = &self.scaling;
@@ -380,10 +430,12 @@ impl Admm {
             norm = norm.max((sc.d[j] * w.x_prev[j]).abs());
         }
         if norm <= DIVISION_TOL {
+            w.pending_dx.seen = false;
             return None;
         }
         let qdx: f64 = self.q.iter().zip(&w.x_prev).map(|(a, b)| a * b).sum();
         if qdx >= -sc.c * eps * norm {
+            w.pending_dx.seen = false;
             return None;
         }
         self.p.sym_mul_vec(&w.x_prev, &mut w.px);
@@ -392,6 +444,7 @@ impl Admm {
                 .zip(&sc.d_inv)
                 .fold(0.0f64, |a, (v, d)| a.max((v * d).abs()));
         if pn > sc.c * eps * norm {
+            w.pending_dx.seen = false;
             return None;
         }
         self.cons.mul(&w.x_prev, &mut w.ax);
@@ -400,8 +453,13 @@ impl Admm {
             if (self.u[i] < f64::INFINITY && v > eps * norm)
                 || (self.l[i] > f64::NEG_INFINITY && v < -eps * norm)
             {
+                w.pending_dx.seen = false;
                 return None;
             }
+        }
+        let dir = w.x_prev.iter().zip(&sc.d).map(|(v, d)| v * d / norm);
+        if !w.pending_dx.confirm(dir) {
+            return None;
         }
         let dx = w
             .x_prev
@@ -668,6 +726,8 @@ impl QpMethod for Admm {
         if let Some(status) = self.factor_status {
             return self.finish(status, 0, start, PolishStatus::NotRun, None);
         }
+        self.work.pending_dy.seen = false;
+        self.work.pending_dx.seen = false;
         let s = self.settings.clone();
         let check = s.check_termination;
         let mut since_rho = 0usize;
