@@ -359,3 +359,28 @@ def test_update_with_changed_sparsity_pattern_rejected():
     s = ferroqp.Solver(P, base()["q"])
     with pytest.raises(InvalidProblem, match=_name("P")):
         s.update(P=spa.csc_matrix(np.eye(3)))
+
+
+def test_strided_and_fortran_input_solve_like_contiguous():
+    """The dense fast path of solve_qp reads any float64 layout (views, Fortran order)."""
+    d = base()
+    ref = ferroqp.solve_qp(**d, solver="nnls", eps_abs=1e-10, eps_rel=0.0)
+    odd = dict(d)
+    odd["P"] = np.asfortranarray(d["P"])
+    odd["G"] = np.repeat(d["G"], 2, axis=1)[:, ::2]
+    odd["A"] = np.asfortranarray(d["A"])
+    odd["lb"] = np.repeat(d["lb"], 2)[::2]
+    assert not odd["G"].flags.c_contiguous and not odd["lb"].flags.c_contiguous
+    x = ferroqp.solve_qp(**odd, solver="nnls", eps_abs=1e-10, eps_rel=0.0)
+    np.testing.assert_array_equal(x, ref)
+
+
+def test_fast_path_names_the_block_of_a_bad_entry():
+    d = base()
+    d["A"] = _nan_at(d["A"], 0, 2)
+    with pytest.raises(InvalidProblem, match=r"`A`"):
+        ferroqp.solve_qp(**d)
+    d = base()
+    d["G"] = _nan_at(d["G"], 1, 0, np.inf)
+    with pytest.raises(InvalidProblem, match=r"`G`"):
+        ferroqp.solve_qp(**d)

@@ -40,6 +40,22 @@ class CoreSolver:
         ub: FloatArray | None,
         settings: dict[str, Any],
     ) -> None: ...
+    @staticmethod
+    def dense_qp(
+        method: str,
+        p: FloatArray,
+        q: FloatArray,
+        g: FloatArray | None,
+        h: FloatArray | None,
+        a: FloatArray | None,
+        b: FloatArray | None,
+        lb: FloatArray | None,
+        ub: FloatArray | None,
+        settings: dict[str, Any],
+    ) -> CoreSolver:
+        """A solver for a dense qpsolvers-form problem (float64 arrays, any strides),
+        validated and stacked as ``[-inf; b] <= [G; A] x <= [h; b]`` in Rust; errors name
+        the qpsolvers argument. G/h and A/b must be given in pairs."""
     @property
     def n(self) -> int:
         """Number of variables."""

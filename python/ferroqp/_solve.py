@@ -8,6 +8,7 @@ import numpy as np
 
 from ._convert import (
     FloatArray,
+    _check_pair,
     as_vector,
     from_qpsolvers_form,
     is_sparse,
@@ -16,7 +17,7 @@ from ._convert import (
 )
 from ._core import METHODS, CoreSolver, InvalidSettingsError
 from ._solution import Solution
-from ._types import Problem, Result
+from ._types import Result
 
 #: Accepted values of the ``solver`` argument: ``"auto"`` and every core method.
 SOLVERS: tuple[str, ...] = ("auto", *METHODS)
@@ -52,49 +53,82 @@ def resolve_method(solver: str, n: int = 0, m: int = 0, sparse: bool = True) -> 
     return solver
 
 
-def _bounded(qp: Any) -> int:
-    """Number of variables with a finite bound (each is a constraint row for NNLS)."""
-    n = qp.q.shape[0]
+def _bounded(lb: Any, ub: Any, n: int) -> int:
+    """Number of variables with a finite bound (each is a constraint row for NNLS). A bound
+    vector of the wrong length is left to the core's validation, which names it."""
     finite = np.zeros(n, dtype=bool)
-    for v in (qp.lb, qp.ub):
-        if v is not None:
+    for v in (lb, ub):
+        if v is not None and v.shape == (n,):
             finite |= np.isfinite(v)
     return int(finite.sum())
 
 
+def _is_f64(value: Any, ndim: int) -> bool:
+    return type(value) is np.ndarray and value.dtype == np.float64 and value.ndim == ndim
+
+
+def _fast_dense(P: Any, q: Any, G: Any, h: Any, A: Any, b: Any, lb: Any, ub: Any) -> bool:
+    """True for the common dense case: float64 numpy arrays of the right dimensions (any
+    strides), which ``CoreSolver.dense_qp`` validates and stacks in one pass in Rust."""
+    return (
+        _is_f64(P, 2)
+        and _is_f64(q, 1)
+        and (G is None or (_is_f64(G, 2) and _is_f64(h, 1)))
+        and (A is None or (_is_f64(A, 2) and _is_f64(b, 1)))
+        and (lb is None or _is_f64(lb, 1))
+        and (ub is None or _is_f64(ub, 1))
+    )
+
+
 def _solve(
-    problem: Any, solver: str, initvals: Any, verbose: bool, settings: dict[str, Any]
+    data: tuple[Any, ...], solver: str, initvals: Any, verbose: bool, settings: dict[str, Any]
 ) -> tuple[Result, int]:
-    """Solve a qpsolvers-form problem; also returns the number of inequality rows."""
-    qp = from_qpsolvers_form(
-        *(getattr(problem, k, None) for k in ("P", "q", "G", "h", "A", "b", "lb", "ub"))
-    )
-    if solver == "auto":
-        rows = qp.m_ineq + qp.m_eq + _bounded(qp)
-        sparse = is_sparse(qp.P) or (qp.A is not None and is_sparse(qp.A))
-        method = resolve_method(solver, qp.q.shape[0], rows, sparse)
+    """Solve qpsolvers-form data ``(P, q, G, h, A, b, lb, ub)``; also returns the number of
+    inequality rows."""
+    P, q, G, h, A, b, lb, ub = data
+    settings = {**settings, "verbose": verbose}
+    if (G is None) != (h is None):
+        _check_pair(G, h, "G", "h")
+    if (A is None) != (b is None):
+        _check_pair(A, b, "A", "b")
+    if _fast_dense(P, q, G, h, A, b, lb, ub):
+        n = q.shape[0]
+        m_ineq = 0 if G is None else G.shape[0]
+        if solver == "auto":
+            rows = m_ineq + (0 if A is None else A.shape[0])
+            if rows + n > AUTO_NNLS_MAX_ROWS:
+                rows += _bounded(lb, ub, n)
+            method = resolve_method(solver, n, rows, False)
+        else:
+            method = resolve_method(solver)
+        core = CoreSolver.dense_qp(method, P, q, G, h, A, b, lb, ub, settings)
     else:
-        method = resolve_method(solver)
-    core = CoreSolver(
-        method,
-        matrix_spec(qp.P),
-        False,
-        qp.q,
-        None if qp.A is None else matrix_spec(qp.A),
-        qp.l,
-        qp.u,
-        qp.lb,
-        qp.ub,
-        {**settings, "verbose": verbose},
-    )
+        qp = from_qpsolvers_form(P, q, G, h, A, b, lb, ub)
+        n, m_ineq = qp.q.shape[0], qp.m_ineq
+        if solver == "auto":
+            rows = qp.m_ineq + qp.m_eq + _bounded(qp.lb, qp.ub, n)
+            sparse = is_sparse(qp.P) or (qp.A is not None and is_sparse(qp.A))
+            method = resolve_method(solver, n, rows, sparse)
+        else:
+            method = resolve_method(solver)
+        core = CoreSolver(
+            method,
+            matrix_spec(qp.P),
+            False,
+            qp.q,
+            None if qp.A is None else matrix_spec(qp.A),
+            qp.l,
+            qp.u,
+            qp.lb,
+            qp.ub,
+            settings,
+        )
     if initvals is not None:
         x0 = as_vector(initvals, "initvals")
-        if x0.shape[0] != qp.q.shape[0]:
-            raise problem_error(
-                "initvals", f"has length {x0.shape[0]}, expected n = {qp.q.shape[0]}"
-            )
+        if x0.shape[0] != n:
+            raise problem_error("initvals", f"has length {x0.shape[0]}, expected n = {n}")
         core.warm_start(x0, None)
-    return Result.from_core(core.solve()), qp.m_ineq
+    return Result.from_core(core.solve()), m_ineq
 
 
 def solve_problem(
@@ -128,7 +162,8 @@ def solve_problem(
     InvalidSettingsError
         If ``solver`` or a setting is unknown or out of range.
     """
-    res, m_ineq = _solve(problem, solver, initvals, verbose, settings)
+    data = tuple(getattr(problem, k, None) for k in ("P", "q", "G", "h", "A", "b", "lb", "ub"))
+    res, m_ineq = _solve(data, solver, initvals, verbose, settings)
     certificate = res.certificate
     if certificate is not None and certificate[0] == "primal":
         _, y, y_box = certificate
@@ -210,5 +245,5 @@ def solve_qp(
     InvalidSettingsError
         If ``solver`` or a setting is unknown or out of range.
     """
-    res, _ = _solve(Problem(P, q, G, h, A, b, lb, ub), solver, initvals, verbose, settings)
+    res, _ = _solve((P, q, G, h, A, b, lb, ub), solver, initvals, verbose, settings)
     return res.x if res.status.has_solution else None

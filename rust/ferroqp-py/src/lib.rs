@@ -127,6 +127,56 @@ fn matrix_arg(arg: &'static str, spec: &Bound<'_, PyAny>) -> PyResult<Matrix> {
     }
 }
 
+fn problem_err(arg: &str, msg: impl std::fmt::Display) -> PyErr {
+    InvalidProblemError::new_err(format!("invalid problem: argument `{arg}`: {msg}"))
+}
+
+/// Appends the rows of a 2-D float64 array to `out` (row-major, whatever its strides);
+/// returns its shape.
+fn append_rows(
+    arg: &'static str,
+    obj: &Bound<'_, PyAny>,
+    out: &mut Vec<f64>,
+) -> PyResult<(usize, usize)> {
+    let arr: PyReadonlyArray2<f64> = obj
+        .extract()
+        .map_err(|_| problem_err(arg, "expected a 2-D float64 array"))?;
+    let view = arr.as_array();
+    match arr.as_slice() {
+        Ok(s) => out.extend_from_slice(s),
+        Err(_) => out.extend(view.iter().copied()),
+    }
+    Ok(view.dim())
+}
+
+/// Checks the right-hand side of a qpsolvers-form block of `rows` rows.
+fn check_rhs(name: &str, v: &[f64], rows: usize, matrix: &str, equality: bool) -> PyResult<()> {
+    if v.len() != rows {
+        return Err(problem_err(
+            name,
+            format!(
+                "has length {}, expected {rows} (the number of rows of `{matrix}`)",
+                v.len()
+            ),
+        ));
+    }
+    for &x in v {
+        if x.is_nan() {
+            return Err(problem_err(name, "contains NaN"));
+        }
+        if equality && x.is_infinite() {
+            return Err(problem_err(name, "contains infinite entries"));
+        }
+        if x == f64::NEG_INFINITY {
+            return Err(problem_err(
+                name,
+                format!("contains -inf: `{matrix} x <= -inf` can never hold"),
+            ));
+        }
+    }
+    Ok(())
+}
+
 fn setting_err(name: &str, msg: &str) -> PyErr {
     InvalidSettingsError::new_err(format!("invalid setting `{name}`: {msg}"))
 }
@@ -228,6 +278,90 @@ impl CoreSolver {
                         arg: "l",
                         msg: "bounds l/u were given without a constraint matrix A".into(),
                     });
+                }
+                pr = pr.with_bounds(lb, ub)?;
+                Solver::new(method, pr, s)
+            })
+        })?;
+        Ok(Self {
+            inner: inner.map_err(to_py)?,
+        })
+    }
+
+    /// A dense problem in qpsolvers form (`G x ≤ h`, `A x = b`, `lb ≤ x ≤ ub`), validated
+    /// and stacked as `[−∞; b] ≤ [G; A] x ≤ [h; b]` in one pass over each array, with
+    /// errors naming the qpsolvers argument. The fast path of `solve_qp` for float64
+    /// numpy input; the pairing of G/h and A/b is checked by the caller.
+    #[staticmethod]
+    #[pyo3(signature = (method, p, q, g, h, a, b, lb, ub, settings))]
+    #[allow(clippy::too_many_arguments)]
+    fn dense_qp(
+        py: Python<'_>,
+        method: &str,
+        p: &Bound<'_, PyAny>,
+        q: &Bound<'_, PyAny>,
+        g: Option<&Bound<'_, PyAny>>,
+        h: Option<&Bound<'_, PyAny>>,
+        a: Option<&Bound<'_, PyAny>>,
+        b: Option<&Bound<'_, PyAny>>,
+        lb: Option<&Bound<'_, PyAny>>,
+        ub: Option<&Bound<'_, PyAny>>,
+        settings: &Bound<'_, PyDict>,
+    ) -> PyResult<Self> {
+        let method: Method = method.parse().map_err(to_py)?;
+        let mut s = Settings::default();
+        apply_settings(&mut s, settings)?;
+        let q = vec_arg("q", q)?;
+        let n = q.len();
+        if n == 0 {
+            return Err(problem_err("P", "the problem has no variables (n = 0)"));
+        }
+        let mut pdata = Vec::with_capacity(n * n);
+        let (pr, pc) = append_rows("P", p, &mut pdata)?;
+        let p = DenseMatrix::new("P", pr, pc, pdata).map_err(to_py)?;
+        // [G; A] in one buffer; the block an error is in gives its name.
+        let (g, a) = (g.filter(|o| !o.is_none()), a.filter(|o| !o.is_none()));
+        let mut rows = Vec::new();
+        let (mut m_ineq, mut m_eq) = (0, 0);
+        let mut l = Vec::new();
+        let mut u = Vec::new();
+        for (name, rhs_name, mat, equality) in [("G", "h", g, false), ("A", "b", a, true)] {
+            let Some(mat) = mat else { continue };
+            let (r, c) = append_rows(name, mat, &mut rows)?;
+            if c != n {
+                return Err(problem_err(
+                    name,
+                    format!("has {c} columns, expected n = {n} (the length of `q`)"),
+                ));
+            }
+            let rhs_obj = if equality { b } else { h };
+            let rhs = vec_arg(rhs_name, rhs_obj.expect("paired by the caller"))?;
+            check_rhs(rhs_name, &rhs, r, name, equality)?;
+            if equality {
+                l.extend_from_slice(&rhs);
+                m_eq = r;
+            } else {
+                l.resize(l.len() + r, f64::NEG_INFINITY);
+                m_ineq = r;
+            }
+            u.extend_from_slice(&rhs);
+        }
+        let (lb, ub) = (opt_vec("lb", lb)?, opt_vec("ub", ub)?);
+        let constraints = if m_ineq + m_eq > 0 {
+            // Checked here to name the block (DenseMatrix::new checks again, ~0.1 ns/entry).
+            if let Some(k) = rows.iter().position(|v| !v.is_finite()) {
+                let name = if k < m_ineq * n { "G" } else { "A" };
+                return Err(problem_err(name, "contains NaN or infinite entries"));
+            }
+            Some(DenseMatrix::new("A", m_ineq + m_eq, n, rows).map_err(to_py)?)
+        } else {
+            None
+        };
+        let inner = py.detach(|| {
+            guarded(|| -> ferroqp::Result<Solver> {
+                let mut pr = Problem::new(Matrix::Dense(p), Triangle::Full, q)?;
+                if let Some(a) = constraints {
+                    pr = pr.with_constraints(Matrix::Dense(a), Some(l), Some(u))?;
                 }
                 pr = pr.with_bounds(lb, ub)?;
                 Solver::new(method, pr, s)
