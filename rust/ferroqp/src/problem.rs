@@ -138,7 +138,19 @@ fn bound_pair(
 }
 
 fn max_abs(v: &[f64]) -> f64 {
-    v.iter().fold(0.0, |m: f64, x| m.max(x.abs()))
+    // Four running maxima: one is a chain of dependent comparisons.
+    let mut acc = [0.0f64; 4];
+    let mut chunks = v.chunks_exact(4);
+    for c in &mut chunks {
+        for (a, x) in acc.iter_mut().zip(c) {
+            *a = a.max(x.abs());
+        }
+    }
+    let tail = chunks
+        .remainder()
+        .iter()
+        .fold(0.0f64, |m, x| m.max(x.abs()));
+    acc.iter().fold(tail, |m, &a| m.max(a))
 }
 
 /// Brings `P` into its stored form (full dense or upper sparse), checking shape, triangle
@@ -154,9 +166,14 @@ fn normalize_p(p: Matrix, triangle: Triangle) -> Result<Matrix> {
     let tol = SYMMETRY_TOL * max_abs(p.values());
     match (p, triangle) {
         (Matrix::Dense(mut d), Triangle::Full) => {
+            // On the row-major slice: P[i,j] at i·n + j.
+            let data = d.data_mut();
             for i in 0..n {
                 for j in i + 1..n {
-                    let (a, b) = (d.get(i, j), d.get(j, i));
+                    let (a, b) = (data[i * n + j], data[j * n + i]);
+                    if a == b {
+                        continue;
+                    }
                     if (a - b).abs() > tol {
                         return Err(Error::problem(
                             "P",
@@ -164,8 +181,8 @@ fn normalize_p(p: Matrix, triangle: Triangle) -> Result<Matrix> {
                         ));
                     }
                     let avg = 0.5 * (a + b);
-                    d.row_mut(i)[j] = avg;
-                    d.row_mut(j)[i] = avg;
+                    data[i * n + j] = avg;
+                    data[j * n + i] = avg;
                 }
             }
             Ok(Matrix::Dense(d))
@@ -496,6 +513,43 @@ impl Problem {
         (prim, dual)
     }
 
+    /// [`Problem::residuals`] and [`Problem::objective`] of a primal-dual point, with the
+    /// magnitudes of their terms (for relative tolerances and the duality gap), from one
+    /// product each with A, Aᵀ and P into the caller's work vectors `ax` (m), `px` and
+    /// `aty` (n). The same arithmetic as those two, so the same values.
+    pub(crate) fn measure(
+        &self,
+        (x, y, y_box): (&[f64], &[f64], &[f64]),
+        ax: &mut [f64],
+        px: &mut [f64],
+        aty: &mut [f64],
+    ) -> PointMeasures {
+        let n = self.n();
+        self.a.mul_vec(x, ax);
+        self.p.sym_mul_vec(x, px);
+        self.a.mul_t_vec(y, aty);
+        let viol = |v: f64, lo: f64, hi: f64| (lo - v).max(v - hi).max(0.0);
+        let mut m = PointMeasures::default();
+        for (i, &v) in ax.iter().enumerate() {
+            m.prim_res = m.prim_res.max(viol(v, self.l[i], self.u[i]));
+            m.ax_inf = m.ax_inf.max(v.abs());
+        }
+        for j in 0..n {
+            let (xj, pj, qj) = (x[j], px[j], self.q[j]);
+            m.prim_res = m.prim_res.max(viol(xj, self.lb[j], self.ub[j]));
+            m.dual_res = m.dual_res.max((pj + qj + aty[j] + y_box[j]).abs());
+            m.objective += xj * (0.5 * pj + qj);
+            m.xpx += xj * pj;
+            m.qx += xj * qj;
+            m.x_inf = m.x_inf.max(xj.abs());
+            m.px_inf = m.px_inf.max(pj.abs());
+            m.aty_inf = m.aty_inf.max(aty[j].abs());
+            m.q_inf = m.q_inf.max(qj.abs());
+            m.y_box_inf = m.y_box_inf.max(y_box[j].abs());
+        }
+        m
+    }
+
     /// ½xᵀPx + qᵀx.
     pub fn objective(&self, x: &[f64], px: &mut [f64]) -> f64 {
         self.p.sym_mul_vec(x, px);
@@ -505,6 +559,25 @@ impl Problem {
             .map(|((x, px), q)| x * (0.5 * px + q))
             .sum()
     }
+}
+
+/// What [`Problem::measure`] returns: the true residuals and objective of a point and the
+/// infinity norms and inner products that OSQP-style relative tolerances and the duality
+/// gap are made of.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub(crate) struct PointMeasures {
+    pub prim_res: f64,
+    pub dual_res: f64,
+    pub objective: f64,
+    pub ax_inf: f64,
+    pub x_inf: f64,
+    pub px_inf: f64,
+    pub aty_inf: f64,
+    pub q_inf: f64,
+    pub y_box_inf: f64,
+    /// xᵀPx and qᵀx.
+    pub xpx: f64,
+    pub qx: f64,
 }
 
 fn same_structure(a: &Matrix, b: &Matrix) -> bool {

@@ -17,6 +17,11 @@ use crate::problem::{lower_bound, upper_bound};
 use crate::Problem;
 use faer::{Mat, MatMut, Par};
 
+/// Below this size the box columns come from one triangular solve on the unit columns
+/// rather than from faer's triangular inversion: measured faster up to n = 100 (16.7 against
+/// 19.9 µs of setup at n = 50, box-only QPs), level at 200–400.
+const INVERT_MIN_N: usize = 128;
+
 /// Floor of the entering thresholds, relative to the normalized data.
 const WEIGHT_ROUNDING: f64 = 1e-13;
 
@@ -81,9 +86,9 @@ impl Ldp {
             );
         }
         let nb = box_var.len();
-        if 3 * nb >= n {
+        if 3 * nb >= n && n > INVERT_MIN_N {
             // Box rows are unit vectors, so their columns are columns of L⁻¹: one triangular
-            // inversion (n³/3 flops) instead of a solve per box (n² each).
+            // inversion (n³/6 flops) instead of a solve per box (n² each).
             let mut inv = Mat::<f64>::zeros(n, n);
             faer::linalg::triangular_inverse::invert_lower_triangular(
                 inv.as_mut(),
@@ -110,9 +115,11 @@ impl Ldp {
         let mut nu = vec![0.0; rows];
         for r in 0..rows {
             let col = &mut mt[r * n..(r + 1) * n];
-            let norm = col.iter().map(|v| v * v).sum::<f64>().sqrt();
+            // `dot`'s four accumulators: a plain sum is a chain of dependent additions.
+            let norm = dot(col, col).sqrt();
             if norm > f64::MIN_POSITIVE {
-                col.iter_mut().for_each(|v| *v /= norm);
+                let inv = 1.0 / norm;
+                col.iter_mut().for_each(|v| *v *= inv);
                 nu[r] = norm;
             }
         }

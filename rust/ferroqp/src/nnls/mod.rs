@@ -48,7 +48,7 @@ use crate::admm::polish::{self, Active};
 use crate::error::{Error, Result};
 use crate::linalg::DenseCholesky;
 use crate::matrix::Matrix;
-use crate::problem::{lower_bound, upper_bound};
+use crate::problem::{lower_bound, upper_bound, PointMeasures};
 use crate::settings::DEFAULT_MAX_ITER;
 use crate::{Certificate, PolishStatus, Problem, QpMethod, Settings, Solution, Status, Triangle};
 use lawson_hanson::{ActiveSet, Outcome};
@@ -101,7 +101,10 @@ pub struct Nnls {
     /// Work vectors.
     px: Vec<f64>,
     ax: Vec<f64>,
+    aty: Vec<f64>,
     res: Vec<f64>,
+    /// Measures of the point the last `finish` returned.
+    meas: PointMeasures,
     /// Passive set to start the next solve from (warm start).
     start: Vec<usize>,
     primed: bool,
@@ -120,20 +123,22 @@ fn box_vars(problem: &Problem) -> Vec<usize> {
 fn load_p(chol: &mut DenseCholesky, p: &Matrix, shift: f64) {
     let n = p.nrows();
     let mut m = chol.matrix_mut();
-    for i in 0..n {
-        for j in 0..=i {
-            m[(i, j)] = 0.0;
-        }
-    }
     match p {
         Matrix::Dense(d) => {
-            for i in 0..n {
-                for j in 0..=i {
-                    m[(i, j)] = d.get(i, j);
+            // Column j of the lower triangle is row j of the (symmetrized) P from j on: both
+            // contiguous (faer stores by columns, DenseMatrix by rows).
+            for j in 0..n {
+                for (i, &v) in d.row(j).iter().enumerate().skip(j) {
+                    m[(i, j)] = v;
                 }
             }
         }
         Matrix::Sparse(s) => {
+            for i in 0..n {
+                for j in 0..=i {
+                    m[(i, j)] = 0.0;
+                }
+            }
             for j in 0..n {
                 for (i, v) in s.col(j) {
                     m[(j, i)] = v;
@@ -236,7 +241,9 @@ impl Nnls {
             lam_step: Vec::with_capacity(n + 1),
             px: vec![0.0; n],
             ax: vec![0.0; m],
+            aty: vec![0.0; n],
             res: vec![0.0; n + 1],
+            meas: PointMeasures::default(),
             start: Vec::new(),
             primed: false,
             setup_time: start.elapsed().as_secs_f64(),
@@ -348,7 +355,7 @@ impl Nnls {
     }
 
     fn finish(
-        &self,
+        &mut self,
         status: Status,
         iterations: usize,
         start: Instant,
@@ -366,10 +373,11 @@ impl Nnls {
             let mut y_box = vec![0.0; n];
             self.ldp
                 .duals(&self.active.set, &self.lam, &mut y, &mut y_box);
-            let (p, d) = self.problem.residuals(&x, &y, &y_box);
-            let mut px = vec![0.0; n];
-            let obj = self.problem.objective(&x, &mut px);
-            (x, y, y_box, p, d, obj)
+            self.meas =
+                self.problem
+                    .measure((&x, &y, &y_box), &mut self.ax, &mut self.px, &mut self.aty);
+            let k = &self.meas;
+            (x, y, y_box, k.prim_res, k.dual_res, k.objective)
         } else {
             let obj = if status == Status::DualInfeasible {
                 f64::NEG_INFINITY
@@ -406,30 +414,16 @@ impl Nnls {
     }
 
     /// Status of a finished point from its true residuals (OSQP's relative tolerances);
-    /// returns the duality gap.
-    fn grade(&self, sol: &mut Solution, limit: Option<Status>) -> f64 {
+    /// returns the duality gap. `k` holds the point's measures ([`Problem::measure`]).
+    fn grade(&self, sol: &mut Solution, k: &PointMeasures, limit: Option<Status>) -> f64 {
         let s = &self.settings;
         let pr = &self.problem;
-        let (n, m) = (pr.n(), pr.m());
-        let inf = |v: &[f64]| v.iter().fold(0.0f64, |a, x| a.max(x.abs()));
-        let mut ax = vec![0.0; m];
-        pr.a().mul_vec(&sol.x, &mut ax);
-        let mut px = vec![0.0; n];
-        pr.p().sym_mul_vec(&sol.x, &mut px);
-        let mut aty = vec![0.0; n];
-        pr.a().mul_t_vec(&sol.y, &mut aty);
-        let eps_p = s.eps_abs + s.eps_rel * inf(&ax).max(inf(&sol.x));
-        let eps_d = s.eps_abs
-            + s.eps_rel
-                * inf(&px)
-                    .max(inf(&aty))
-                    .max(inf(pr.q()))
-                    .max(inf(&sol.y_box));
+        let eps_p = s.eps_abs + s.eps_rel * k.ax_inf.max(k.x_inf);
+        let eps_d = s.eps_abs + s.eps_rel * k.px_inf.max(k.aty_inf).max(k.q_inf).max(k.y_box_inf);
         // Duality gap |xᵀPx + qᵀx + support of the bounds at the duals|, as qpsolvers and
         // qpbenchmark measure it.
         let sup = pr.bound_support(&sol.y, &sol.y_box);
-        let xpx: f64 = sol.x.iter().zip(&px).map(|(a, b)| a * b).sum();
-        let qx: f64 = sol.x.iter().zip(pr.q()).map(|(a, b)| a * b).sum();
+        let (xpx, qx) = (k.xpx, k.qx);
         let gap = (xpx + qx + sup).abs();
         let eps_g = s.eps_abs + s.eps_rel * xpx.abs().max(qx.abs()).max(sup.abs());
         let ok = sol.prim_res <= eps_p && sol.dual_res <= eps_d && gap <= eps_g;
@@ -569,9 +563,9 @@ impl Nnls {
             y_box[j] = y[m + b];
         }
         y.truncate(m);
-        let (prim_res, dual_res) = pr.residuals(&x, &y, &y_box);
-        let mut px = vec![0.0; n];
-        let objective = pr.objective(&x, &mut px);
+        let (mut ax, mut px, mut aty) = (vec![0.0; m], vec![0.0; n], vec![0.0; n]);
+        let meas = pr.measure((&x, &y, &y_box), &mut ax, &mut px, &mut aty);
+        let (prim_res, dual_res, objective) = (meas.prim_res, meas.dual_res, meas.objective);
         let mut cand = Solution {
             x,
             y,
@@ -582,7 +576,7 @@ impl Nnls {
             message: None,
             ..sol.clone()
         };
-        let cand_gap = self.grade(&mut cand, None);
+        let cand_gap = self.grade(&mut cand, &meas, None);
         // Short of the tolerances, a point no worse in any measure (within a tenth of the
         // absolute tolerance) is still the better answer.
         let slack = 0.1 * s.eps_abs;
@@ -593,6 +587,7 @@ impl Nnls {
             return PolishStatus::Failed;
         }
         self.x.copy_from_slice(&cand.x);
+        self.meas = meas;
         *sol = cand;
         PolishStatus::Succeeded
     }
@@ -947,7 +942,8 @@ impl QpMethod for Nnls {
             Some(st) => self.finish(st, changes, start, certificate, None),
             None => {
                 let mut sol = self.finish(Status::Solved, changes, start, None, None);
-                let gap = self.grade(&mut sol, limit);
+                let meas = self.meas;
+                let gap = self.grade(&mut sol, &meas, limit);
                 // A limit ends the solve where it is: polishing costs a factorization.
                 if sol.status != Status::Solved && s.polish && limit.is_none() {
                     sol.polish = self.polish(&mut sol, gap);

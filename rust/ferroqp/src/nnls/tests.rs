@@ -256,7 +256,8 @@ fn polish_recovers_the_exact_point_from_a_loose_one() {
     let mut sol = nnls.solve();
     assert!((sol.x[0] - 1.0).abs() > 1e-6, "{:?}", sol.x);
     nnls.settings = tight();
-    let gap = nnls.grade(&mut sol, None);
+    let meas = nnls.meas;
+    let gap = nnls.grade(&mut sol, &meas, None);
     assert_ne!(sol.status, Status::Solved);
     assert_eq!(nnls.polish(&mut sol, gap), PolishStatus::Succeeded);
     assert_eq!(sol.status, Status::Solved);
