@@ -17,7 +17,7 @@ from ._convert import (
 )
 from ._core import METHODS, CoreSolver, InvalidSettingsError
 from ._solution import Solution
-from ._types import Result
+from ._types import Result, Status
 
 #: Accepted values of the ``solver`` argument: ``"auto"`` and every core method.
 SOLVERS: tuple[str, ...] = ("auto", *METHODS)
@@ -63,6 +63,10 @@ def _bounded(lb: Any, ub: Any, n: int) -> int:
     return int(finite.sum())
 
 
+#: Status values whose x is a solution (``Status.has_solution``).
+_HAS_SOLUTION = frozenset(s.value for s in Status if s.has_solution)
+
+
 def _is_f64(value: Any, ndim: int) -> bool:
     return type(value) is np.ndarray and value.dtype == np.float64 and value.ndim == ndim
 
@@ -82,9 +86,9 @@ def _fast_dense(P: Any, q: Any, G: Any, h: Any, A: Any, b: Any, lb: Any, ub: Any
 
 def _solve(
     data: tuple[Any, ...], solver: str, initvals: Any, verbose: bool, settings: dict[str, Any]
-) -> tuple[Result, int]:
-    """Solve qpsolvers-form data ``(P, q, G, h, A, b, lb, ub)``; also returns the number of
-    inequality rows."""
+) -> tuple[dict[str, Any], int]:
+    """Solve qpsolvers-form data ``(P, q, G, h, A, b, lb, ub)``: the core's result dict and
+    the number of inequality rows."""
     P, q, G, h, A, b, lb, ub = data
     settings = {**settings, "verbose": verbose}
     if (G is None) != (h is None):
@@ -128,7 +132,7 @@ def _solve(
         if x0.shape[0] != n:
             raise problem_error("initvals", f"has length {x0.shape[0]}, expected n = {n}")
         core.warm_start(x0, None)
-    return Result.from_core(core.solve()), m_ineq
+    return core.solve(), m_ineq
 
 
 def solve_problem(
@@ -163,7 +167,8 @@ def solve_problem(
         If ``solver`` or a setting is unknown or out of range.
     """
     data = tuple(getattr(problem, k, None) for k in ("P", "q", "G", "h", "A", "b", "lb", "ub"))
-    res, m_ineq = _solve(data, solver, initvals, verbose, settings)
+    raw, m_ineq = _solve(data, solver, initvals, verbose, settings)
+    res = Result.from_core(raw)
     certificate = res.certificate
     if certificate is not None and certificate[0] == "primal":
         _, y, y_box = certificate
@@ -245,5 +250,5 @@ def solve_qp(
     InvalidSettingsError
         If ``solver`` or a setting is unknown or out of range.
     """
-    res, _ = _solve((P, q, G, h, A, b, lb, ub), solver, initvals, verbose, settings)
-    return res.x if res.status.has_solution else None
+    raw, _ = _solve((P, q, G, h, A, b, lb, ub), solver, initvals, verbose, settings)
+    return raw["x"] if raw["status"] in _HAS_SOLUTION else None

@@ -513,10 +513,29 @@ impl Problem {
         (prim, dual)
     }
 
+    /// `out = A x` (SIMD for dense A).
+    pub(crate) fn a_mul(&self, x: &[f64], out: &mut [f64]) {
+        gemv(&self.a, false, x, out);
+    }
+
+    /// `out = Aᵀ y` (SIMD for dense A).
+    pub(crate) fn a_t_mul(&self, y: &[f64], out: &mut [f64]) {
+        gemv(&self.a, true, y, out);
+    }
+
+    /// `out = P x` (SIMD for dense P, which is stored in full).
+    pub(crate) fn p_mul(&self, x: &[f64], out: &mut [f64]) {
+        match &self.p {
+            Matrix::Dense(_) => gemv(&self.p, false, x, out),
+            Matrix::Sparse(_) => self.p.sym_mul_vec(x, out),
+        }
+    }
+
     /// [`Problem::residuals`] and [`Problem::objective`] of a primal-dual point, with the
     /// magnitudes of their terms (for relative tolerances and the duality gap), from one
     /// product each with A, Aᵀ and P into the caller's work vectors `ax` (m), `px` and
-    /// `aty` (n). The same arithmetic as those two, so the same values.
+    /// `aty` (n). The same formulas as those two; the products run on SIMD kernels, so the
+    /// values agree with theirs to rounding.
     pub(crate) fn measure(
         &self,
         (x, y, y_box): (&[f64], &[f64], &[f64]),
@@ -525,9 +544,9 @@ impl Problem {
         aty: &mut [f64],
     ) -> PointMeasures {
         let n = self.n();
-        self.a.mul_vec(x, ax);
-        self.p.sym_mul_vec(x, px);
-        self.a.mul_t_vec(y, aty);
+        self.a_mul(x, ax);
+        self.p_mul(x, px);
+        self.a_t_mul(y, aty);
         let viol = |v: f64, lo: f64, hi: f64| (lo - v).max(v - hi).max(0.0);
         let mut m = PointMeasures::default();
         for (i, &v) in ax.iter().enumerate() {
@@ -559,6 +578,32 @@ impl Problem {
             .map(|((x, px), q)| x * (0.5 * px + q))
             .sum()
     }
+}
+
+/// `out = op(M) x` for a dense `M` through faer's matrix–vector kernel, which dispatches
+/// to the CPU's SIMD width at run time (this crate's own loops are compiled for the
+/// baseline target); sparse `M` uses its own product. `op` transposes when `trans`.
+fn gemv(m: &Matrix, trans: bool, x: &[f64], out: &mut [f64]) {
+    let Matrix::Dense(d) = m else {
+        if trans {
+            m.mul_t_vec(x, out);
+        } else {
+            m.mul_vec(x, out);
+        }
+        return;
+    };
+    let (rows, cols) = (d.nrows(), d.ncols());
+    if rows == 0 || cols == 0 {
+        out.fill(0.0);
+        return;
+    }
+    // Row-major `rows × cols` is column-major `cols × rows`: the view is Mᵀ.
+    let mt = faer::MatRef::from_column_major_slice(d.data(), cols, rows);
+    let op = if trans { mt } else { mt.transpose() };
+    let x = faer::MatRef::from_column_major_slice(x, op.ncols(), 1);
+    let len = out.len();
+    let out = faer::MatMut::from_column_major_slice_mut(out, len, 1);
+    faer::linalg::matmul::matmul(out, faer::Accum::Replace, op, x, 1.0, faer::Par::Seq);
 }
 
 /// What [`Problem::measure`] returns: the true residuals and objective of a point and the

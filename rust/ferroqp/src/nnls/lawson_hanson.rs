@@ -8,7 +8,7 @@
 //! violation of the current LDP point, which is what the entering tolerance is set against.
 
 use super::gram::GramFactor;
-use super::kernels::dot;
+use super::kernels::{dot, mat_t_vec};
 use super::ldp::{sign, Ldp};
 use std::time::Instant;
 
@@ -227,9 +227,7 @@ impl ActiveSet {
                 return Outcome::TimeLimit;
             }
             self.residual(ldp, false);
-            for r in 0..ldp.rows() {
-                self.mr[r] = dot(ldp.col(r), &self.r_top);
-            }
+            mat_t_vec(&ldp.mt, ldp.n, ldp.rows(), &self.r_top, &mut self.mr);
             let mut best = None;
             let mut best_w = 0.0;
             for k in 0..ldp.allowed.len() {

@@ -10,7 +10,7 @@
 //! minimizer (a lower bound on `‖u*‖`), so that the NNLS columns `[M_kᵀ; d_k]` all have norms
 //! in `[1, √2]` for the constraints that matter, whatever the units of the problem.
 
-use super::kernels::dot;
+use super::kernels::{dot, mat_t_vec};
 use crate::linalg::DenseCholesky;
 use crate::matrix::Matrix;
 use crate::problem::{lower_bound, upper_bound};
@@ -46,6 +46,8 @@ pub(super) struct Ldp {
     pub(super) thr: Vec<f64>,
     /// `L⁻¹c` for the current linear term `c`.
     pub(super) t: Vec<f64>,
+    /// `M_r t / ν_r` per row (work vector of `set_linear`).
+    mtt: Vec<f64>,
 }
 
 #[inline]
@@ -136,6 +138,7 @@ impl Ldp {
             delta: 1.0,
             thr: vec![0.0; 2 * rows],
             t: vec![0.0; n],
+            mtt: vec![0.0; rows],
         };
         ldp.set_bounds(problem);
         ldp
@@ -180,8 +183,9 @@ impl Ldp {
         self.chol.solve_l(&mut self.t);
         let mut worst = 0.0f64;
         let mut largest = 0.0f64;
+        mat_t_vec(&self.mt, self.n, self.rows(), &self.t, &mut self.mtt);
         for r in 0..self.rows() {
-            let mt = dot(self.col(r), &self.t);
+            let mt = self.mtt[r];
             for k in [2 * r, 2 * r + 1] {
                 if self.allowed[k] {
                     let d = self.sb[k] + sign(k) * mt;

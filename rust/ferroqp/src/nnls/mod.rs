@@ -307,7 +307,7 @@ impl Nnls {
             .chain(y_box.iter_mut())
             .for_each(|v| *v /= norm);
         let mut aty = vec![0.0; n];
-        self.problem.a().mul_t_vec(&y, &mut aty);
+        self.problem.a_t_mul(&y, &mut aty);
         let residual = aty
             .iter()
             .zip(&y_box)
@@ -335,11 +335,11 @@ impl Nnls {
         if qdx >= -eps * norm {
             return None;
         }
-        pr.p().sym_mul_vec(dx, &mut self.px);
+        pr.p_mul(dx, &mut self.px);
         if self.px.iter().any(|v| v.abs() > eps * norm) {
             return None;
         }
-        pr.a().mul_vec(dx, &mut self.ax);
+        pr.a_mul(dx, &mut self.ax);
         let outside = |v: f64, lo: f64, hi: f64| {
             (upper_bound(hi).is_finite() && v > eps * norm)
                 || (lower_bound(lo).is_finite() && v < -eps * norm)
@@ -608,7 +608,7 @@ impl Nnls {
             return;
         }
         let m = self.problem.m();
-        self.problem.a().mul_vec(&self.x, &mut self.ax);
+        self.problem.a_mul(&self.x, &mut self.ax);
         let mut last_worst = f64::INFINITY;
         for round in 0..=REFINE_STEPS {
             let mut worst = 0.0f64;
@@ -652,14 +652,14 @@ impl Nnls {
             for (x, d) in self.x.iter_mut().zip(&self.px) {
                 *x += d;
             }
-            self.problem.a().mul_vec(&self.x, &mut self.ax);
+            self.problem.a_mul(&self.x, &mut self.ax);
         }
     }
 
     /// Largest violation of the rows by `x`, relative to `1 + |bound|`.
     fn violation(&mut self) -> f64 {
         let pr = &self.problem;
-        pr.a().mul_vec(&self.x, &mut self.ax);
+        pr.a_mul(&self.x, &mut self.ax);
         let rel = |v: f64, lo: f64, hi: f64| {
             let (lo, hi) = (lower_bound(lo), upper_bound(hi));
             ((lo - v) / (1.0 + lo.abs()))
@@ -737,7 +737,7 @@ impl Nnls {
         if s.eps_rel == 0.0 {
             return s.eps_abs;
         }
-        self.problem.p().sym_mul_vec(&self.x, &mut self.px);
+        self.problem.p_mul(&self.x, &mut self.px);
         let inf = |v: &[f64]| v.iter().fold(0.0f64, |a, x| a.max(x.abs()));
         s.eps_abs + s.eps_rel * inf(&self.px).max(inf(self.problem.q()))
     }
