@@ -212,8 +212,97 @@ def test_warm_start_cuts_active_set_changes():
 
 
 def test_auto_picks_nnls_for_small_dense():
-    from ferroqp._solve import resolve_method
+    from ferroqp._solve import auto_plan, resolve_method
 
     assert resolve_method("auto", n=50, m=100, sparse=False) == "nnls"
     assert resolve_method("auto", n=50, m=100, sparse=True) == "admm"
     assert resolve_method("auto", n=5000, m=100, sparse=False) == "admm"
+    assert auto_plan(150, 600, False) == ("nnls", None)
+    assert auto_plan(400, 1200, False) == ("nnls", 200)
+    assert auto_plan(400, 1200, False, 1e-4) == ("nnls", None)
+    assert auto_plan(151, 100, False) == ("nnls", 75)
+    assert auto_plan(1000, 4001, False) == ("admm", None)
+    assert auto_plan(300, 600, True) == ("admm", None)
+
+
+def test_auto_reports_the_method_that_ran(rng):
+    small = random_feasible_qp(rng, 10, 8, 1, True)
+    sol = ferroqp.solve_problem(small.qpsolvers_problem(False), **TIGHT)
+    assert sol.extras["method"] == "nnls" and sol.extras["nnls_iterations"] is None
+    sol = ferroqp.solve_problem(small.qpsolvers_problem(True), **TIGHT)
+    assert sol.extras["method"] == "admm"
+    sol = ferroqp.solve_problem(small.qpsolvers_problem(False), solver="gpad", **TIGHT)
+    assert sol.extras["method"] == "gpad"
+
+
+def _condensed_mpc(n_in: int, horizon: int) -> QP:
+    """A condensed input-constrained MPC QP (double integrators, state bounds as rows): few
+    active constraints, the kind the second "auto" tier keeps on NNLS."""
+    nx = 2 * n_in
+    A = np.eye(nx)
+    B = np.zeros((nx, n_in))
+    for i in range(n_in):
+        A[2 * i, 2 * i + 1] = 0.1
+        B[2 * i + 1, i] = 0.1
+    n = n_in * horizon
+    S = np.zeros((nx * horizon, n))
+    T = np.zeros((nx * horizon, nx))
+    Ak = np.eye(nx)
+    for k in range(horizon):
+        Ak = A @ Ak
+        T[k * nx : (k + 1) * nx] = Ak
+        for j in range(k + 1):
+            S[k * nx : (k + 1) * nx, j * n_in : (j + 1) * n_in] = (
+                np.linalg.matrix_power(A, k - j) @ B
+            )
+    x0 = np.tile([1.0, 0.0], n_in)
+    P = S.T @ S + 0.1 * np.eye(n)
+    q = S.T @ (T @ x0)
+    G = np.vstack([S, -S])
+    h = np.concatenate([1.2 - T @ x0, 1.2 + T @ x0])
+    return QP(P, q, G, h, None, None, -np.ones(n), np.ones(n), strictly_convex=True)
+
+
+def test_auto_second_tier_keeps_nnls_on_mpc():
+    qp = _condensed_mpc(4, 50)  # n = 200: the budgeted tier
+    sol = ferroqp.solve_problem(qp.qpsolvers_problem(False), **TIGHT)
+    assert sol.extras["method"] == "nnls", sol.extras
+    assert sol.extras["iterations"] < 100  # the budget, n / 2
+    assert_kkt(qp, sol, 1e-10)
+    # Clarabel's x is only as good as its duality gap (4e-10 here) allows; compare objectives.
+    obj_ref = qp.objective(clarabel_reference(qp).x)
+    assert abs(sol.obj - obj_ref) <= 1e-9 * (1.0 + abs(obj_ref))
+
+
+def test_auto_second_tier_hands_over_to_admm_on_hard_random(rng):
+    # About n active constraints: NNLS needs ~2n changes, past the budget of n / 2.
+    qp = random_feasible_qp(rng, 160, 320, 16, True)
+    obj_ref = qp.objective(clarabel_reference(qp).x)
+    # Default tolerances (1e-3): ADMM takes over and answers at its accuracy.
+    sol = ferroqp.solve_problem(qp.qpsolvers_problem(False))
+    assert sol.extras["method"] == "nnls+admm", sol.extras
+    assert sol.extras["nnls_iterations"] <= 80
+    assert sol.extras["status"] == "solved"
+    res = kkt_residuals(qp, sol.x, sol.y, sol.z, sol.z_box)
+    assert res["primal"] <= 1e-2 and res["dual"] <= 1e-2 and res["z_min"] >= -1e-9, res
+    assert abs(sol.obj - obj_ref) <= 1e-2 * (1.0 + abs(obj_ref))
+    # Tighter than 1e-3 NNLS runs to the end: no budget, the exact answer.
+    tight = ferroqp.solve_problem(qp.qpsolvers_problem(False), eps_abs=1e-9, eps_rel=0.0)
+    assert tight.extras["method"] == "nnls" and tight.extras["iterations"] > 80
+    assert_kkt(qp, tight)
+    assert abs(tight.obj - obj_ref) <= 1e-9 * (1.0 + abs(obj_ref))
+    # The user's own cap below the budget ends the solve on NNLS, as a status.
+    capped = ferroqp.solve_problem(qp.qpsolvers_problem(False), nnls_max_changes=10)
+    assert capped.extras["method"] == "nnls"
+    assert capped.extras["status"] == "max_iterations" and not capped.found
+
+
+def test_auto_second_tier_reports_infeasibility_as_a_status(rng):
+    qp = _condensed_mpc(4, 50)
+    G = np.vstack([qp.G, np.ones(qp.n), -np.ones(qp.n)])
+    h = np.concatenate([qp.h, [-1.0, -1.0]])  # sum(x) <= -1 and sum(x) >= 1
+    bad = ferroqp.Problem(qp.P, qp.q, G, h, None, None, qp.lb, qp.ub)
+    sol = ferroqp.solve_problem(bad)
+    assert sol.extras["status"] == "primal_infeasible" and not sol.found
+    assert sol.extras["method"] in ("nnls", "nnls+admm")
+    assert ferroqp.solve_qp(qp.P, qp.q, G, h, lb=qp.lb, ub=qp.ub) is None

@@ -15,7 +15,7 @@ from ._convert import (
     matrix_spec,
     problem_error,
 )
-from ._core import METHODS, CoreSolver, InvalidSettingsError
+from ._core import METHODS, CoreSolver, InvalidSettingsError, default_settings
 from ._solution import Solution
 from ._types import Result, Status
 
@@ -23,29 +23,79 @@ from ._types import Result, Status
 SOLVERS: tuple[str, ...] = ("auto", *METHODS)
 
 
-#: "auto" sends dense problems to "nnls" while n and the number of constraint rows (rows of
-#: G and A, plus the variables with a finite bound) are both at most these; see
-#: :func:`resolve_method` and BENCHMARKS.md ("NNLS") for the measured crossover against ADMM.
+#: "auto", first tier: dense problems with n and the number of constraint rows (rows of G and
+#: A, plus the variables with a finite bound) both at most these go to "nnls", unbudgeted.
 AUTO_NNLS_MAX_N = 150
 AUTO_NNLS_MAX_ROWS = 600
+#: "auto", second tier: larger dense problems up to these sizes go to "nnls" too; at loose
+#: tolerances (``max(eps_abs, eps_rel) >= AUTO_HANDOVER_MIN_EPS``) with a budget of
+#: ``AUTO_BUDGET_PER_VAR * n`` active-set changes, after which "admm" continues from NNLS's
+#: point. See :func:`auto_plan` and BENCHMARKS.md ("Where auto switches").
+AUTO_TRY_MAX_N = 1000
+AUTO_TRY_MAX_ROWS = 4000
+AUTO_BUDGET_PER_VAR = 0.5
+AUTO_HANDOVER_MIN_EPS = 1e-3
+
+_DEFAULTS = default_settings()
+
+#: NNLS statuses after which the budgeted tier hands over to ADMM.
+_HAND_OVER = frozenset({"max_iterations", "solved_inaccurate", "numerical_error"})
+#: Status ranks for keeping the better of the NNLS and ADMM answers (lower is better).
+_RANK = {"solved": 0, "primal_infeasible": 0, "dual_infeasible": 0, "solved_inaccurate": 1}
+
+
+def auto_plan(n: int, m: int, sparse: bool, eps: float = 1e-3) -> tuple[str, int | None]:
+    """What ``solver="auto"`` runs on a problem of ``n`` variables and ``m`` constraint rows
+    (bounded variables included) at tolerance ``eps = max(eps_abs, eps_rel)``:
+    ``(method, budget)``, where a budget is a cap on NNLS's active-set changes after which
+    ADMM takes over.
+
+    * Dense, ``n <= 150`` and ``m <= 600``: ``("nnls", None)``, NNLS to the end. Faster than
+      ADMM there on every family measured, random dense QPs with ~n active constraints
+      included, at default and at tight tolerances.
+    * Dense, ``n <= 1000`` and ``m <= 4000``, tolerance tighter than 1e-3: ``("nnls",
+      None)``. ADMM needs thousands of iterations there; NNLS is faster on every family
+      (random n = 400: 0.29 s against 0.63 s at 1e-4, 0.27 against 0.31 s at 1e-9).
+    * Dense, ``n <= 1000`` and ``m <= 4000``, tolerance 1e-3 or looser (the defaults):
+      ``("nnls", n // 2)``. If NNLS ends at the budget (``max_iterations``) or short of the
+      tolerances (``solved_inaccurate``, ``numerical_error``), ADMM continues, warm-started
+      from NNLS's point and duals, and the better-graded answer of the two is returned.
+      Condensed MPC QPs take at most 0.26·n changes cold and keep NNLS's speed (4-40x
+      ADMM's); random dense QPs with ~n active constraints take 1.8-2.6·n changes, and at
+      these tolerances ADMM is faster on them from n = 200, so they pay the budget (measured
+      1.1-1.2x ADMM alone, against 1.3-2x for NNLS alone) before ADMM takes over.
+    * Everything else (sparse input, larger problems): ``("admm", None)``.
+
+    Measured with ``benches/nnls_auto_crossover.py`` (BENCHMARKS.md, "Where auto switches").
+    """
+    if not sparse and n <= AUTO_NNLS_MAX_N and m <= AUTO_NNLS_MAX_ROWS:
+        return "nnls", None
+    if not sparse and n <= AUTO_TRY_MAX_N and m <= AUTO_TRY_MAX_ROWS:
+        if eps < AUTO_HANDOVER_MIN_EPS:
+            return "nnls", None
+        return "nnls", max(1, int(AUTO_BUDGET_PER_VAR * n))
+    return "admm", None
+
+
+def _eps(settings: dict[str, Any]) -> float:
+    """The tolerance ``max(eps_abs, eps_rel)`` the settings ask for."""
+    get = settings.get
+    try:
+        return max(
+            float(get("eps_abs", _DEFAULTS["eps_abs"])), float(get("eps_rel", _DEFAULTS["eps_rel"]))
+        )
+    except (TypeError, ValueError):
+        return AUTO_HANDOVER_MIN_EPS  # a bad value: the core's validation names it
 
 
 def resolve_method(solver: str, n: int = 0, m: int = 0, sparse: bool = True) -> str:
-    """The core method that ``solver`` selects for a problem of ``n`` variables and ``m``
-    constraint rows (bounded variables included).
-
-    ``"auto"`` picks ``"nnls"`` for dense problems with ``n <= AUTO_NNLS_MAX_N`` (150) and
-    ``m <= AUTO_NNLS_MAX_ROWS`` (600). Measured (``benches/nnls_auto_crossover.py``,
-    BENCHMARKS.md "NNLS"): NNLS is faster than ADMM, at default and at 1e-9 tolerances, on
-    random dense QPs up to n = 100 and on condensed MPC QPs up to n = 400; on random dense QPs
-    with ~n active constraints it falls behind ADMM at default tolerances from n = 200 (the
-    active set grows with the number of active constraints, ADMM does not). Everything else
-    (sparse input, larger problems) goes to ``"admm"``, which handles any convex QP at any
-    size. Planned: strictly convex dense MPC problems to ``"gpad"``.
+    """The core method that ``solver`` selects first for a problem of ``n`` variables and
+    ``m`` constraint rows (bounded variables included): ``"auto"`` follows
+    :func:`auto_plan` (whose second tier may hand over from ``"nnls"`` to ``"admm"``), any
+    other name must be one of ``ferroqp.METHODS``.
     """
     if solver == "auto":
-        small = n <= AUTO_NNLS_MAX_N and m <= AUTO_NNLS_MAX_ROWS
-        return "nnls" if (not sparse and small) else "admm"
+        return auto_plan(n, m, sparse)[0]
     if solver not in METHODS:
         raise InvalidSettingsError(
             f"invalid setting `solver`: must be one of {', '.join(SOLVERS)}, got {solver!r}"
@@ -87,14 +137,17 @@ def _fast_dense(P: Any, q: Any, G: Any, h: Any, A: Any, b: Any, lb: Any, ub: Any
 def _solve(
     data: tuple[Any, ...], solver: str, initvals: Any, verbose: bool, settings: dict[str, Any]
 ) -> tuple[dict[str, Any], int]:
-    """Solve qpsolvers-form data ``(P, q, G, h, A, b, lb, ub)``: the core's result dict and
-    the number of inequality rows."""
+    """Solve qpsolvers-form data ``(P, q, G, h, A, b, lb, ub)``: the core's result dict (with
+    ``"method"``, the method or methods that ran) and the number of inequality rows."""
     P, q, G, h, A, b, lb, ub = data
     settings = {**settings, "verbose": verbose}
     if (G is None) != (h is None):
         _check_pair(G, h, "G", "h")
     if (A is None) != (b is None):
         _check_pair(A, b, "A", "b")
+    if solver != "auto":
+        resolve_method(solver)  # validates the name
+    budget = None
     if _fast_dense(P, q, G, h, A, b, lb, ub):
         n = q.shape[0]
         m_ineq = 0 if G is None else G.shape[0]
@@ -102,37 +155,67 @@ def _solve(
             rows = m_ineq + (0 if A is None else A.shape[0])
             if rows + n > AUTO_NNLS_MAX_ROWS:
                 rows += _bounded(lb, ub, n)
-            method = resolve_method(solver, n, rows, False)
-        else:
-            method = resolve_method(solver)
-        core = CoreSolver.dense_qp(method, P, q, G, h, A, b, lb, ub, settings)
+            solver, budget = auto_plan(n, rows, False, _eps(settings))
+
+        def make(method: str, st: dict[str, Any]) -> CoreSolver:
+            return CoreSolver.dense_qp(method, P, q, G, h, A, b, lb, ub, st)
+
     else:
         qp = from_qpsolvers_form(P, q, G, h, A, b, lb, ub)
         n, m_ineq = qp.q.shape[0], qp.m_ineq
         if solver == "auto":
             rows = qp.m_ineq + qp.m_eq + _bounded(qp.lb, qp.ub, n)
             sparse = is_sparse(qp.P) or (qp.A is not None and is_sparse(qp.A))
-            method = resolve_method(solver, n, rows, sparse)
-        else:
-            method = resolve_method(solver)
-        core = CoreSolver(
-            method,
-            matrix_spec(qp.P),
-            False,
-            qp.q,
-            None if qp.A is None else matrix_spec(qp.A),
-            qp.l,
-            qp.u,
-            qp.lb,
-            qp.ub,
-            settings,
-        )
+            solver, budget = auto_plan(n, rows, sparse, _eps(settings))
+        P_spec = matrix_spec(qp.P)
+        A_spec = None if qp.A is None else matrix_spec(qp.A)
+
+        def make(method: str, st: dict[str, Any]) -> CoreSolver:
+            return CoreSolver(method, P_spec, False, qp.q, A_spec, qp.l, qp.u, qp.lb, qp.ub, st)
+
+    x0 = None
     if initvals is not None:
         x0 = as_vector(initvals, "initvals")
         if x0.shape[0] != n:
             raise problem_error("initvals", f"has length {x0.shape[0]}, expected n = {n}")
+    if budget is not None:
+        return _budgeted(make, settings, budget, x0), m_ineq
+    core = make(solver, settings)
+    if x0 is not None:
         core.warm_start(x0, None)
-    return core.solve(), m_ineq
+    raw = core.solve()
+    raw["method"] = solver
+    return raw, m_ineq
+
+
+def _budgeted(make: Any, settings: dict[str, Any], budget: int, x0: Any) -> dict[str, Any]:
+    """The second tier of ``"auto"`` (:func:`auto_plan`): NNLS within ``budget`` active-set
+    changes, then ADMM from its point if it did not finish within the tolerances."""
+    user_cap = settings.get("nnls_max_changes") or settings.get("max_iter")
+    cap = budget if not user_cap else min(budget, int(user_cap))
+    nnls = make("nnls", {**settings, "nnls_max_changes": cap})
+    if x0 is not None:
+        nnls.warm_start(x0, None)
+    first = nnls.solve()
+    first["method"] = "nnls"
+    if first["status"] not in _HAND_OVER or (user_cap and cap >= int(user_cap)):
+        return first  # done, infeasible, or the user's own cap or time limit ended it
+    st = dict(settings)
+    spent = first["setup_time"] + first["solve_time"]
+    if st.get("time_limit"):
+        st["time_limit"] = max(st["time_limit"] - spent, 1e-6)
+    admm = make("admm", st)
+    if np.all(np.isfinite(first["x"])):
+        y = first["y"] if np.all(np.isfinite(first["y"])) else None
+        admm.warm_start(first["x"], y)
+    second = admm.solve()
+    if _RANK.get(second["status"], 2) > _RANK.get(first["status"], 2):
+        return first
+    second["method"] = "nnls+admm"
+    second["setup_time"] += first["setup_time"]
+    second["solve_time"] += first["solve_time"]
+    second["nnls_iterations"] = first["iterations"]
+    return second
 
 
 def solve_problem(
@@ -150,7 +233,10 @@ def solve_problem(
         A :class:`ferroqp.Problem` or ``qpsolvers.Problem`` (anything with attributes P, q,
         G, h, A, b, lb, ub).
     solver :
-        ``"auto"`` (see :func:`resolve_method`) or a method name from ``ferroqp.METHODS``.
+        ``"auto"`` (see :func:`auto_plan`) or a method name from ``ferroqp.METHODS``.
+        ``extras["method"]`` says what ran: a method name, or ``"nnls+admm"`` when "auto"
+        handed over from NNLS to ADMM (then ``extras["nnls_iterations"]`` holds NNLS's
+        active-set changes and the times are the sums of both stages).
     initvals :
         Primal guess used to warm-start the solver.
     verbose :
@@ -187,6 +273,8 @@ def solve_problem(
             "rho": res.rho,
             "certificate": certificate,
             "message": res.message,
+            "method": raw["method"],
+            "nnls_iterations": raw.get("nnls_iterations"),
         },
     )
     if solution.found:
@@ -229,7 +317,10 @@ def solve_qp(
     solver :
         ``"auto"`` or a method name from ``ferroqp.METHODS``. ``"auto"`` picks ``"nnls"``
         for dense problems with n <= 150 and at most 600 constraint rows (bounded variables
-        included), ``"admm"`` otherwise (see :func:`resolve_method`).
+        included), and for dense problems up to n = 1000 and 4000 rows too, where at loose
+        tolerances (1e-3, the defaults) NNLS gets a budget of n/2 active-set changes and
+        ADMM continues from its point if that runs out; ``"admm"`` otherwise (see
+        :func:`auto_plan`).
     initvals :
         Primal guess used to warm-start the solver.
     verbose :
