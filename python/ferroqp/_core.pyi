@@ -55,7 +55,7 @@ class CoreSolver:
     ) -> CoreSolver:
         """A solver for a dense qpsolvers-form problem (float64 arrays, any strides),
         validated and stacked as ``[-inf; b] <= [G; A] x <= [h; b]`` in Rust; errors name
-        the qpsolvers argument. G/h and A/b must be given in pairs."""
+        the qpsolvers argument."""
     @property
     def n(self) -> int:
         """Number of variables."""

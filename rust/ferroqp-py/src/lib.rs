@@ -131,22 +131,35 @@ fn problem_err(arg: &str, msg: impl std::fmt::Display) -> PyErr {
     InvalidProblemError::new_err(format!("invalid problem: argument `{arg}`: {msg}"))
 }
 
-/// Appends the rows of a 2-D float64 array to `out` (row-major, whatever its strides);
-/// returns its shape.
-fn append_rows(
-    arg: &'static str,
-    obj: &Bound<'_, PyAny>,
-    out: &mut Vec<f64>,
-) -> PyResult<(usize, usize)> {
-    let arr: PyReadonlyArray2<f64> = obj
-        .extract()
-        .map_err(|_| problem_err(arg, "expected a 2-D float64 array"))?;
-    let view = arr.as_array();
+/// A 2-D float64 array argument.
+fn array2<'py>(arg: &'static str, obj: &Bound<'py, PyAny>) -> PyResult<PyReadonlyArray2<'py, f64>> {
+    obj.extract()
+        .map_err(|_| problem_err(arg, "expected a 2-D float64 array"))
+}
+
+/// Copies `arr` into `out` in row-major order, whatever its strides.
+fn copy_rows(arr: &PyReadonlyArray2<'_, f64>, out: &mut [f64]) {
     match arr.as_slice() {
-        Ok(s) => out.extend_from_slice(s),
-        Err(_) => out.extend(view.iter().copied()),
+        Ok(s) => out.copy_from_slice(s),
+        Err(_) => out
+            .iter_mut()
+            .zip(arr.as_array().iter())
+            .for_each(|(o, v)| *o = *v),
     }
-    Ok(view.dim())
+}
+
+/// True if every entry is finite: `x·0` is NaN exactly for ±inf and NaN, and sixteen
+/// independent sums of it vectorize (a short-circuiting scan does not).
+fn all_finite(v: &[f64]) -> bool {
+    let mut acc = [0.0f64; 16];
+    let mut chunks = v.chunks_exact(16);
+    for c in &mut chunks {
+        for (a, x) in acc.iter_mut().zip(c) {
+            *a += x * 0.0;
+        }
+    }
+    let tail: f64 = chunks.remainder().iter().map(|x| x * 0.0).sum();
+    acc.iter().sum::<f64>() + tail == 0.0
 }
 
 /// Checks the right-hand side of a qpsolvers-form block of `rows` rows.
@@ -291,7 +304,7 @@ impl CoreSolver {
     /// A dense problem in qpsolvers form (`G x ≤ h`, `A x = b`, `lb ≤ x ≤ ub`), validated
     /// and stacked as `[−∞; b] ≤ [G; A] x ≤ [h; b]` in one pass over each array, with
     /// errors naming the qpsolvers argument. The fast path of `solve_qp` for float64
-    /// numpy input; the pairing of G/h and A/b is checked by the caller.
+    /// numpy input.
     #[staticmethod]
     #[pyo3(signature = (method, p, q, g, h, a, b, lb, ub, settings))]
     #[allow(clippy::too_many_arguments)]
@@ -316,18 +329,23 @@ impl CoreSolver {
         if n == 0 {
             return Err(problem_err("P", "the problem has no variables (n = 0)"));
         }
-        let mut pdata = Vec::with_capacity(n * n);
-        let (pr, pc) = append_rows("P", p, &mut pdata)?;
-        let p = DenseMatrix::new("P", pr, pc, pdata).map_err(to_py)?;
-        // [G; A] in one buffer; the block an error is in gives its name.
+        // Each matrix is copied once into its DenseMatrix (zeroed storage, no scan) and
+        // checked for finiteness by one vectorized pass.
+        let p_arr = array2("P", p)?;
+        let (pr, pc) = p_arr.as_array().dim();
+        let mut p = DenseMatrix::zeros(pr, pc);
+        copy_rows(&p_arr, p.data_mut());
+        if !all_finite(p.data()) {
+            return Err(problem_err("P", "contains NaN or infinite entries"));
+        }
+        // [G; A] in one matrix; an error names the block it is in.
         let (g, a) = (g.filter(|o| !o.is_none()), a.filter(|o| !o.is_none()));
-        let mut rows = Vec::new();
-        let (mut m_ineq, mut m_eq) = (0, 0);
-        let mut l = Vec::new();
-        let mut u = Vec::new();
-        for (name, rhs_name, mat, equality) in [("G", "h", g, false), ("A", "b", a, true)] {
+        let blocks = [("G", "h", g, false), ("A", "b", a, true)];
+        let mut arrays = Vec::with_capacity(2);
+        for (name, rhs_name, mat, equality) in blocks {
             let Some(mat) = mat else { continue };
-            let (r, c) = append_rows(name, mat, &mut rows)?;
+            let arr = array2(name, mat)?;
+            let (r, c) = arr.as_array().dim();
             if c != n {
                 return Err(problem_err(
                     name,
@@ -335,28 +353,41 @@ impl CoreSolver {
                 ));
             }
             let rhs_obj = if equality { b } else { h };
-            let rhs = vec_arg(rhs_name, rhs_obj.expect("paired by the caller"))?;
+            let Some(rhs_obj) = rhs_obj.filter(|o| !o.is_none()) else {
+                return Err(problem_err(
+                    rhs_name,
+                    format!("`{name}` was given without `{rhs_name}`"),
+                ));
+            };
+            let rhs = vec_arg(rhs_name, rhs_obj)?;
             check_rhs(rhs_name, &rhs, r, name, equality)?;
-            if equality {
-                l.extend_from_slice(&rhs);
-                m_eq = r;
-            } else {
-                l.resize(l.len() + r, f64::NEG_INFINITY);
-                m_ineq = r;
-            }
-            u.extend_from_slice(&rhs);
+            arrays.push((name, arr, r, rhs, equality));
         }
-        let (lb, ub) = (opt_vec("lb", lb)?, opt_vec("ub", ub)?);
-        let constraints = if m_ineq + m_eq > 0 {
-            // Checked here to name the block (DenseMatrix::new checks again, ~0.1 ns/entry).
-            if let Some(k) = rows.iter().position(|v| !v.is_finite()) {
-                let name = if k < m_ineq * n { "G" } else { "A" };
-                return Err(problem_err(name, "contains NaN or infinite entries"));
+        let m: usize = arrays.iter().map(|t| t.2).sum();
+        let mut l = Vec::with_capacity(m);
+        let mut u = Vec::with_capacity(m);
+        let constraints = if m > 0 {
+            let mut stacked = DenseMatrix::zeros(m, n);
+            let mut start = 0;
+            for (name, arr, r, rhs, equality) in &arrays {
+                let block = &mut stacked.data_mut()[start * n..(start + r) * n];
+                copy_rows(arr, block);
+                if !all_finite(block) {
+                    return Err(problem_err(name, "contains NaN or infinite entries"));
+                }
+                if *equality {
+                    l.extend_from_slice(rhs);
+                } else {
+                    l.resize(l.len() + r, f64::NEG_INFINITY);
+                }
+                u.extend_from_slice(rhs);
+                start += r;
             }
-            Some(DenseMatrix::new("A", m_ineq + m_eq, n, rows).map_err(to_py)?)
+            Some(stacked)
         } else {
             None
         };
+        let (lb, ub) = (opt_vec("lb", lb)?, opt_vec("ub", ub)?);
         let inner = py.detach(|| {
             guarded(|| -> ferroqp::Result<Solver> {
                 let mut pr = Problem::new(Matrix::Dense(p), Triangle::Full, q)?;

@@ -227,7 +227,11 @@ impl ActiveSet {
                 return Outcome::TimeLimit;
             }
             self.residual(ldp, false);
-            mat_t_vec(&ldp.mt, ldp.n, ldp.rows(), &self.r_top, &mut self.mr);
+            if self.set.is_empty() {
+                self.mr.fill(0.0); // r_top = 0
+            } else {
+                mat_t_vec(&ldp.mt, ldp.n, ldp.rows(), &self.r_top, &mut self.mr);
+            }
             let mut best = None;
             let mut best_w = 0.0;
             for k in 0..ldp.allowed.len() {
