@@ -54,8 +54,9 @@ def auto_plan(n: int, m: int, sparse: bool, eps: float = 1e-3) -> tuple[str, int
       ADMM there on every family measured, random dense QPs with ~n active constraints
       included, at default and at tight tolerances.
     * Dense, ``n <= 1000`` and ``m <= 4000``, tolerance tighter than 1e-3: ``("nnls",
-      None)``. ADMM needs thousands of iterations there; NNLS is faster on every family
-      (random n = 400: 0.29 s against 0.63 s at 1e-4, 0.27 against 0.31 s at 1e-9).
+      None)``. ADMM needs many more iterations there: on random dense QPs NNLS is 2x
+      faster at 1e-4 (n = 200, 400), 1.4-2.2x at 1e-9 (n = 200, 300, 800) and within
+      15 % at n = 400; on MPC QPs it is 4-40x faster.
     * Dense, ``n <= 1000`` and ``m <= 4000``, tolerance 1e-3 or looser (the defaults):
       ``("nnls", n // 2)``. If NNLS ends at the budget (``max_iterations``) or short of the
       tolerances (``solved_inaccurate``, ``numerical_error``), ADMM continues, warm-started
@@ -63,7 +64,7 @@ def auto_plan(n: int, m: int, sparse: bool, eps: float = 1e-3) -> tuple[str, int
       Condensed MPC QPs take at most 0.26·n changes cold and keep NNLS's speed (4-40x
       ADMM's); random dense QPs with ~n active constraints take 1.8-2.6·n changes, and at
       these tolerances ADMM is faster on them from n = 200, so they pay the budget (measured
-      1.1-1.2x ADMM alone, against 1.3-2x for NNLS alone) before ADMM takes over.
+      1.04-1.26x ADMM alone, against 1.1-2.1x for NNLS alone) before ADMM takes over.
     * Everything else (sparse input, larger problems): ``("admm", None)``.
 
     Measured with ``benches/nnls_auto_crossover.py`` (BENCHMARKS.md, "Where auto switches").
