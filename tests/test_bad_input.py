@@ -364,15 +364,25 @@ def test_update_with_changed_sparsity_pattern_rejected():
 def test_strided_and_fortran_input_solve_like_contiguous():
     """The dense fast path of solve_qp reads any float64 layout (views, Fortran order)."""
     d = base()
-    ref = ferroqp.solve_qp(**d, solver="nnls", eps_abs=1e-10, eps_rel=0.0)
+    # Make both rows of G active, so that a G read in the wrong order changes the answer.
+    free = ferroqp.solve_qp(**{**d, "G": None, "h": None}, eps_abs=1e-10, eps_rel=0.0)
+    d["h"] = d["G"] @ free - 0.1
     odd = dict(d)
     odd["P"] = np.asfortranarray(d["P"])
-    odd["G"] = np.repeat(d["G"], 2, axis=1)[:, ::2]
-    odd["A"] = np.asfortranarray(d["A"])
+    odd["G"] = np.asfortranarray(d["G"])  # not symmetric: Fortran order must be read as such
+    odd["A"] = np.repeat(d["A"], 2, axis=1)[:, ::2]
     odd["lb"] = np.repeat(d["lb"], 2)[::2]
-    assert not odd["G"].flags.c_contiguous and not odd["lb"].flags.c_contiguous
-    x = ferroqp.solve_qp(**odd, solver="nnls", eps_abs=1e-10, eps_rel=0.0)
-    np.testing.assert_array_equal(x, ref)
+    assert odd["G"].flags.f_contiguous and not odd["G"].flags.c_contiguous
+    assert not odd["A"].flags.c_contiguous and not odd["lb"].flags.c_contiguous
+    for method in ferroqp.METHODS:
+        ref = ferroqp.solve_qp(**d, solver=method, eps_abs=1e-10, eps_rel=0.0)
+        x = ferroqp.solve_qp(**odd, solver=method, eps_abs=1e-10, eps_rel=0.0)
+        np.testing.assert_array_equal(x, ref)
+        assert np.all(np.abs(d["G"] @ x - d["h"]) < 1e-6), method  # active as intended
+    # A non-symmetric P in Fortran order is read in its logical order, so it is rejected.
+    skew = np.asfortranarray(base()["P"] + np.triu(np.ones((3, 3)), 1))
+    with pytest.raises(InvalidProblem, match=_name("P")):
+        ferroqp.solve_qp(**{**d, "P": skew})
 
 
 def test_fast_path_names_the_block_of_a_bad_entry():

@@ -104,10 +104,13 @@ fn matrix_arg(arg: &'static str, spec: &Bound<'_, PyAny>) -> PyResult<Matrix> {
                 ))
             })?;
             let (r, c) = arr.as_array().dim();
-            // Row-major order regardless of the array's strides.
-            let data = match arr.as_slice() {
-                Ok(s) => s.to_vec(),
-                Err(_) => arr.as_array().iter().copied().collect(),
+            // Row-major order regardless of the array's strides. (ndarray's `as_slice` is
+            // row-major only; numpy's `PyReadonlyArray::as_slice` also accepts Fortran order,
+            // in memory order.)
+            let view = arr.as_array();
+            let data = match view.as_slice() {
+                Some(s) => s.to_vec(),
+                None => view.iter().copied().collect(),
             };
             DenseMatrix::new(arg, r, c, data)
                 .map(Matrix::Dense)
@@ -139,12 +142,12 @@ fn array2<'py>(arg: &'static str, obj: &Bound<'py, PyAny>) -> PyResult<PyReadonl
 
 /// Copies `arr` into `out` in row-major order, whatever its strides.
 fn copy_rows(arr: &PyReadonlyArray2<'_, f64>, out: &mut [f64]) {
-    match arr.as_slice() {
-        Ok(s) => out.copy_from_slice(s),
-        Err(_) => out
-            .iter_mut()
-            .zip(arr.as_array().iter())
-            .for_each(|(o, v)| *o = *v),
+    // ndarray's `as_slice` is Some for row-major (standard) layout only; numpy's
+    // `PyReadonlyArray::as_slice` would also hand out a Fortran-ordered buffer as is.
+    let view = arr.as_array();
+    match view.as_slice() {
+        Some(s) => out.copy_from_slice(s),
+        None => out.iter_mut().zip(view.iter()).for_each(|(o, v)| *o = *v),
     }
 }
 
