@@ -283,6 +283,11 @@ def test_auto_second_tier_hands_over_to_admm_on_hard_random(rng):
     assert sol.extras["method"] == "nnls+admm", sol.extras
     assert sol.extras["nnls_iterations"] <= 80
     assert sol.extras["status"] == "solved"
+    # After the budget ADMM starts cold (a partial active set is no starting point for it):
+    # the same iterations as ADMM alone.
+    alone = ferroqp.solve_problem(qp.qpsolvers_problem(False), solver="admm")
+    assert sol.extras["iterations"] == alone.extras["iterations"]
+    np.testing.assert_array_equal(sol.x, alone.x)
     res = kkt_residuals(qp, sol.x, sol.y, sol.z, sol.z_box)
     assert res["primal"] <= 1e-2 and res["dual"] <= 1e-2 and res["z_min"] >= -1e-9, res
     assert abs(sol.obj - obj_ref) <= 1e-2 * (1.0 + abs(obj_ref))

@@ -29,8 +29,8 @@ AUTO_NNLS_MAX_N = 150
 AUTO_NNLS_MAX_ROWS = 600
 #: "auto", second tier: larger dense problems up to these sizes go to "nnls" too; at loose
 #: tolerances (``max(eps_abs, eps_rel) >= AUTO_HANDOVER_MIN_EPS``) with a budget of
-#: ``AUTO_BUDGET_PER_VAR * n`` active-set changes, after which "admm" continues from NNLS's
-#: point. See :func:`auto_plan` and BENCHMARKS.md ("Where auto switches").
+#: ``AUTO_BUDGET_PER_VAR * n`` active-set changes, after which "admm" takes over. See
+#: :func:`auto_plan` and BENCHMARKS.md ("Where auto switches").
 AUTO_TRY_MAX_N = 1000
 AUTO_TRY_MAX_ROWS = 4000
 AUTO_BUDGET_PER_VAR = 0.5
@@ -58,9 +58,10 @@ def auto_plan(n: int, m: int, sparse: bool, eps: float = 1e-3) -> tuple[str, int
       faster at 1e-4 (n = 200, 400), 1.4-2.2x at 1e-9 (n = 200, 300, 800) and within
       15 % at n = 400; on MPC QPs it is 4-40x faster.
     * Dense, ``n <= 1000`` and ``m <= 4000``, tolerance 1e-3 or looser (the defaults):
-      ``("nnls", n // 2)``. If NNLS ends at the budget (``max_iterations``) or short of the
-      tolerances (``solved_inaccurate``, ``numerical_error``), ADMM continues, warm-started
-      from NNLS's point and duals, and the better-graded answer of the two is returned.
+      ``("nnls", n // 2)``. If NNLS ends at the budget (``max_iterations``), ADMM solves the
+      problem from a cold start; if NNLS ends short of the tolerances (``solved_inaccurate``,
+      ``numerical_error``), ADMM continues from NNLS's point and duals. The better-graded
+      answer of the two is returned.
       Condensed MPC QPs take at most 0.26·n changes cold and keep NNLS's speed (4-40x
       ADMM's); random dense QPs with ~n active constraints take 1.8-2.6·n changes, and at
       these tolerances ADMM is faster on them from n = 200, so they pay the budget (measured
@@ -191,7 +192,8 @@ def _solve(
 
 def _budgeted(make: Any, settings: dict[str, Any], budget: int, x0: Any) -> dict[str, Any]:
     """The second tier of ``"auto"`` (:func:`auto_plan`): NNLS within ``budget`` active-set
-    changes, then ADMM from its point if it did not finish within the tolerances."""
+    changes, then ADMM if it did not finish within the tolerances: cold after the budget ran
+    out, warm-started from NNLS's point and duals after an answer short of the tolerances."""
     user_cap = settings.get("nnls_max_changes") or settings.get("max_iter")
     cap = budget if not user_cap else min(budget, int(user_cap))
     nnls = make("nnls", {**settings, "nnls_max_changes": cap})
@@ -206,7 +208,11 @@ def _budgeted(make: Any, settings: dict[str, Any], budget: int, x0: Any) -> dict
     if st.get("time_limit"):
         st["time_limit"] = max(st["time_limit"] - spent, 1e-6)
     admm = make("admm", st)
-    if np.all(np.isfinite(first["x"])):
+    # An NNLS answer short of the tolerances is next to the solution: ADMM starts there. A
+    # point cut off by the budget is not (a partial active set), and warm-starting from it
+    # was measured to hurt: 4000 ADMM iterations, solved_inaccurate, against 425 cold on a
+    # semidefinite random QP with n = 240 (neutral on strictly convex ones).
+    if first["status"] != "max_iterations" and np.all(np.isfinite(first["x"])):
         y = first["y"] if np.all(np.isfinite(first["y"])) else None
         admm.warm_start(first["x"], y)
     second = admm.solve()
@@ -320,8 +326,7 @@ def solve_qp(
         for dense problems with n <= 150 and at most 600 constraint rows (bounded variables
         included), and for dense problems up to n = 1000 and 4000 rows too, where at loose
         tolerances (1e-3, the defaults) NNLS gets a budget of n/2 active-set changes and
-        ADMM continues from its point if that runs out; ``"admm"`` otherwise (see
-        :func:`auto_plan`).
+        ADMM takes over if that runs out; ``"admm"`` otherwise (see :func:`auto_plan`).
     initvals :
         Primal guess used to warm-start the solver.
     verbose :
