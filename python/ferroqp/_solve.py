@@ -55,17 +55,17 @@ def auto_plan(n: int, m: int, sparse: bool, eps: float = 1e-3) -> tuple[str, int
       included, at default and at tight tolerances.
     * Dense, ``n <= 1000`` and ``m <= 4000``, tolerance tighter than 1e-3: ``("nnls",
       None)``. ADMM needs many more iterations there: on random dense QPs NNLS is 2x
-      faster at 1e-4 (n = 200, 400), 1.4-2.2x at 1e-9 (n = 200, 300, 800) and within
-      15 % at n = 400; on MPC QPs it is 4-40x faster.
+      faster at 1e-4 (n = 200, 400), 1.6-2.2x at 1e-9 (n = 200, 300, 800) and within
+      15 % at n = 400; on MPC QPs it is 5-36x faster.
     * Dense, ``n <= 1000`` and ``m <= 4000``, tolerance 1e-3 or looser (the defaults):
       ``("nnls", n // 2)``. If NNLS ends at the budget (``max_iterations``), ADMM solves the
       problem from a cold start; if NNLS ends short of the tolerances (``solved_inaccurate``,
       ``numerical_error``), ADMM continues from NNLS's point and duals. The better-graded
       answer of the two is returned.
-      Condensed MPC QPs take at most 0.26·n changes cold and keep NNLS's speed (4-40x
+      Condensed MPC QPs take at most 0.26·n changes cold and keep NNLS's speed (5-36x
       ADMM's); random dense QPs with ~n active constraints take 1.8-2.6·n changes, and at
       these tolerances ADMM is faster on them from n = 200, so they pay the budget (measured
-      1.04-1.26x ADMM alone, against 1.1-2.1x for NNLS alone) before ADMM takes over.
+      1.1-1.3x ADMM alone, against 1.1-2.1x for NNLS alone) before ADMM takes over.
     * Everything else (sparse input, larger problems): ``("admm", None)``.
 
     Measured with ``benches/nnls_auto_crossover.py`` (BENCHMARKS.md, "Where auto switches").
