@@ -104,10 +104,13 @@ fn matrix_arg(arg: &'static str, spec: &Bound<'_, PyAny>) -> PyResult<Matrix> {
                 ))
             })?;
             let (r, c) = arr.as_array().dim();
-            // Row-major order regardless of the array's strides.
-            let data = match arr.as_slice() {
-                Ok(s) => s.to_vec(),
-                Err(_) => arr.as_array().iter().copied().collect(),
+            // Row-major order regardless of the array's strides. (ndarray's `as_slice` is
+            // row-major only; numpy's `PyReadonlyArray::as_slice` also accepts Fortran order,
+            // in memory order.)
+            let view = arr.as_array();
+            let data = match view.as_slice() {
+                Some(s) => s.to_vec(),
+                None => view.iter().copied().collect(),
             };
             DenseMatrix::new(arg, r, c, data)
                 .map(Matrix::Dense)
@@ -125,6 +128,69 @@ fn matrix_arg(arg: &'static str, spec: &Bound<'_, PyAny>) -> PyResult<Matrix> {
         }
         _ => Err(bad()),
     }
+}
+
+fn problem_err(arg: &str, msg: impl std::fmt::Display) -> PyErr {
+    InvalidProblemError::new_err(format!("invalid problem: argument `{arg}`: {msg}"))
+}
+
+/// A 2-D float64 array argument.
+fn array2<'py>(arg: &'static str, obj: &Bound<'py, PyAny>) -> PyResult<PyReadonlyArray2<'py, f64>> {
+    obj.extract()
+        .map_err(|_| problem_err(arg, "expected a 2-D float64 array"))
+}
+
+/// Copies `arr` into `out` in row-major order, whatever its strides.
+fn copy_rows(arr: &PyReadonlyArray2<'_, f64>, out: &mut [f64]) {
+    // ndarray's `as_slice` is Some for row-major (standard) layout only; numpy's
+    // `PyReadonlyArray::as_slice` would also hand out a Fortran-ordered buffer as is.
+    let view = arr.as_array();
+    match view.as_slice() {
+        Some(s) => out.copy_from_slice(s),
+        None => out.iter_mut().zip(view.iter()).for_each(|(o, v)| *o = *v),
+    }
+}
+
+/// True if every entry is finite: `x·0` is NaN exactly for ±inf and NaN, and sixteen
+/// independent sums of it vectorize (a short-circuiting scan does not).
+fn all_finite(v: &[f64]) -> bool {
+    let mut acc = [0.0f64; 16];
+    let mut chunks = v.chunks_exact(16);
+    for c in &mut chunks {
+        for (a, x) in acc.iter_mut().zip(c) {
+            *a += x * 0.0;
+        }
+    }
+    let tail: f64 = chunks.remainder().iter().map(|x| x * 0.0).sum();
+    acc.iter().sum::<f64>() + tail == 0.0
+}
+
+/// Checks the right-hand side of a qpsolvers-form block of `rows` rows.
+fn check_rhs(name: &str, v: &[f64], rows: usize, matrix: &str, equality: bool) -> PyResult<()> {
+    if v.len() != rows {
+        return Err(problem_err(
+            name,
+            format!(
+                "has length {}, expected {rows} (the number of rows of `{matrix}`)",
+                v.len()
+            ),
+        ));
+    }
+    for &x in v {
+        if x.is_nan() {
+            return Err(problem_err(name, "contains NaN"));
+        }
+        if equality && x.is_infinite() {
+            return Err(problem_err(name, "contains infinite entries"));
+        }
+        if x == f64::NEG_INFINITY {
+            return Err(problem_err(
+                name,
+                format!("contains -inf: `{matrix} x <= -inf` can never hold"),
+            ));
+        }
+    }
+    Ok(())
 }
 
 fn setting_err(name: &str, msg: &str) -> PyErr {
@@ -228,6 +294,108 @@ impl CoreSolver {
                         arg: "l",
                         msg: "bounds l/u were given without a constraint matrix A".into(),
                     });
+                }
+                pr = pr.with_bounds(lb, ub)?;
+                Solver::new(method, pr, s)
+            })
+        })?;
+        Ok(Self {
+            inner: inner.map_err(to_py)?,
+        })
+    }
+
+    /// A dense problem in qpsolvers form (`G x ≤ h`, `A x = b`, `lb ≤ x ≤ ub`), validated
+    /// and stacked as `[−∞; b] ≤ [G; A] x ≤ [h; b]` in one pass over each array, with
+    /// errors naming the qpsolvers argument. The fast path of `solve_qp` for float64
+    /// numpy input.
+    #[staticmethod]
+    #[pyo3(signature = (method, p, q, g, h, a, b, lb, ub, settings))]
+    #[allow(clippy::too_many_arguments)]
+    fn dense_qp(
+        py: Python<'_>,
+        method: &str,
+        p: &Bound<'_, PyAny>,
+        q: &Bound<'_, PyAny>,
+        g: Option<&Bound<'_, PyAny>>,
+        h: Option<&Bound<'_, PyAny>>,
+        a: Option<&Bound<'_, PyAny>>,
+        b: Option<&Bound<'_, PyAny>>,
+        lb: Option<&Bound<'_, PyAny>>,
+        ub: Option<&Bound<'_, PyAny>>,
+        settings: &Bound<'_, PyDict>,
+    ) -> PyResult<Self> {
+        let method: Method = method.parse().map_err(to_py)?;
+        let mut s = Settings::default();
+        apply_settings(&mut s, settings)?;
+        let q = vec_arg("q", q)?;
+        let n = q.len();
+        if n == 0 {
+            return Err(problem_err("P", "the problem has no variables (n = 0)"));
+        }
+        // Each matrix is copied once into its DenseMatrix (zeroed storage, no scan) and
+        // checked for finiteness by one vectorized pass.
+        let p_arr = array2("P", p)?;
+        let (pr, pc) = p_arr.as_array().dim();
+        let mut p = DenseMatrix::zeros(pr, pc);
+        copy_rows(&p_arr, p.data_mut());
+        if !all_finite(p.data()) {
+            return Err(problem_err("P", "contains NaN or infinite entries"));
+        }
+        // [G; A] in one matrix; an error names the block it is in.
+        let (g, a) = (g.filter(|o| !o.is_none()), a.filter(|o| !o.is_none()));
+        let blocks = [("G", "h", g, false), ("A", "b", a, true)];
+        let mut arrays = Vec::with_capacity(2);
+        for (name, rhs_name, mat, equality) in blocks {
+            let Some(mat) = mat else { continue };
+            let arr = array2(name, mat)?;
+            let (r, c) = arr.as_array().dim();
+            if c != n {
+                return Err(problem_err(
+                    name,
+                    format!("has {c} columns, expected n = {n} (the length of `q`)"),
+                ));
+            }
+            let rhs_obj = if equality { b } else { h };
+            let Some(rhs_obj) = rhs_obj.filter(|o| !o.is_none()) else {
+                return Err(problem_err(
+                    rhs_name,
+                    format!("`{name}` was given without `{rhs_name}`"),
+                ));
+            };
+            let rhs = vec_arg(rhs_name, rhs_obj)?;
+            check_rhs(rhs_name, &rhs, r, name, equality)?;
+            arrays.push((name, arr, r, rhs, equality));
+        }
+        let m: usize = arrays.iter().map(|t| t.2).sum();
+        let mut l = Vec::with_capacity(m);
+        let mut u = Vec::with_capacity(m);
+        let constraints = if m > 0 {
+            let mut stacked = DenseMatrix::zeros(m, n);
+            let mut start = 0;
+            for (name, arr, r, rhs, equality) in &arrays {
+                let block = &mut stacked.data_mut()[start * n..(start + r) * n];
+                copy_rows(arr, block);
+                if !all_finite(block) {
+                    return Err(problem_err(name, "contains NaN or infinite entries"));
+                }
+                if *equality {
+                    l.extend_from_slice(rhs);
+                } else {
+                    l.resize(l.len() + r, f64::NEG_INFINITY);
+                }
+                u.extend_from_slice(rhs);
+                start += r;
+            }
+            Some(stacked)
+        } else {
+            None
+        };
+        let (lb, ub) = (opt_vec("lb", lb)?, opt_vec("ub", ub)?);
+        let inner = py.detach(|| {
+            guarded(|| -> ferroqp::Result<Solver> {
+                let mut pr = Problem::new(Matrix::Dense(p), Triangle::Full, q)?;
+                if let Some(a) = constraints {
+                    pr = pr.with_constraints(Matrix::Dense(a), Some(l), Some(u))?;
                 }
                 pr = pr.with_bounds(lb, ub)?;
                 Solver::new(method, pr, s)

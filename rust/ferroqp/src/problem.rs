@@ -138,7 +138,19 @@ fn bound_pair(
 }
 
 fn max_abs(v: &[f64]) -> f64 {
-    v.iter().fold(0.0, |m: f64, x| m.max(x.abs()))
+    // Four running maxima: one is a chain of dependent comparisons.
+    let mut acc = [0.0f64; 4];
+    let mut chunks = v.chunks_exact(4);
+    for c in &mut chunks {
+        for (a, x) in acc.iter_mut().zip(c) {
+            *a = a.max(x.abs());
+        }
+    }
+    let tail = chunks
+        .remainder()
+        .iter()
+        .fold(0.0f64, |m, x| m.max(x.abs()));
+    acc.iter().fold(tail, |m, &a| m.max(a))
 }
 
 /// Brings `P` into its stored form (full dense or upper sparse), checking shape, triangle
@@ -154,9 +166,14 @@ fn normalize_p(p: Matrix, triangle: Triangle) -> Result<Matrix> {
     let tol = SYMMETRY_TOL * max_abs(p.values());
     match (p, triangle) {
         (Matrix::Dense(mut d), Triangle::Full) => {
+            // On the row-major slice: P[i,j] at i·n + j.
+            let data = d.data_mut();
             for i in 0..n {
                 for j in i + 1..n {
-                    let (a, b) = (d.get(i, j), d.get(j, i));
+                    let (a, b) = (data[i * n + j], data[j * n + i]);
+                    if a == b {
+                        continue;
+                    }
                     if (a - b).abs() > tol {
                         return Err(Error::problem(
                             "P",
@@ -164,8 +181,8 @@ fn normalize_p(p: Matrix, triangle: Triangle) -> Result<Matrix> {
                         ));
                     }
                     let avg = 0.5 * (a + b);
-                    d.row_mut(i)[j] = avg;
-                    d.row_mut(j)[i] = avg;
+                    data[i * n + j] = avg;
+                    data[j * n + i] = avg;
                 }
             }
             Ok(Matrix::Dense(d))
@@ -496,6 +513,62 @@ impl Problem {
         (prim, dual)
     }
 
+    /// `out = A x` (SIMD for dense A).
+    pub(crate) fn a_mul(&self, x: &[f64], out: &mut [f64]) {
+        gemv(&self.a, false, x, out);
+    }
+
+    /// `out = Aᵀ y` (SIMD for dense A).
+    pub(crate) fn a_t_mul(&self, y: &[f64], out: &mut [f64]) {
+        gemv(&self.a, true, y, out);
+    }
+
+    /// `out = P x` (SIMD for dense P, which is stored in full).
+    pub(crate) fn p_mul(&self, x: &[f64], out: &mut [f64]) {
+        match &self.p {
+            Matrix::Dense(_) => gemv(&self.p, false, x, out),
+            Matrix::Sparse(_) => self.p.sym_mul_vec(x, out),
+        }
+    }
+
+    /// [`Problem::residuals`] and [`Problem::objective`] of a primal-dual point, with the
+    /// magnitudes of their terms (for relative tolerances and the duality gap), from one
+    /// product each with A, Aᵀ and P into the caller's work vectors `ax` (m), `px` and
+    /// `aty` (n). The same formulas as those two; the products run on SIMD kernels, so the
+    /// values agree with theirs to rounding.
+    pub(crate) fn measure(
+        &self,
+        (x, y, y_box): (&[f64], &[f64], &[f64]),
+        ax: &mut [f64],
+        px: &mut [f64],
+        aty: &mut [f64],
+    ) -> PointMeasures {
+        let n = self.n();
+        self.a_mul(x, ax);
+        self.p_mul(x, px);
+        self.a_t_mul(y, aty);
+        let viol = |v: f64, lo: f64, hi: f64| (lo - v).max(v - hi).max(0.0);
+        let mut m = PointMeasures::default();
+        for (i, &v) in ax.iter().enumerate() {
+            m.prim_res = m.prim_res.max(viol(v, self.l[i], self.u[i]));
+            m.ax_inf = m.ax_inf.max(v.abs());
+        }
+        for j in 0..n {
+            let (xj, pj, qj) = (x[j], px[j], self.q[j]);
+            m.prim_res = m.prim_res.max(viol(xj, self.lb[j], self.ub[j]));
+            m.dual_res = m.dual_res.max((pj + qj + aty[j] + y_box[j]).abs());
+            m.objective += xj * (0.5 * pj + qj);
+            m.xpx += xj * pj;
+            m.qx += xj * qj;
+            m.x_inf = m.x_inf.max(xj.abs());
+            m.px_inf = m.px_inf.max(pj.abs());
+            m.aty_inf = m.aty_inf.max(aty[j].abs());
+            m.q_inf = m.q_inf.max(qj.abs());
+            m.y_box_inf = m.y_box_inf.max(y_box[j].abs());
+        }
+        m
+    }
+
     /// ½xᵀPx + qᵀx.
     pub fn objective(&self, x: &[f64], px: &mut [f64]) -> f64 {
         self.p.sym_mul_vec(x, px);
@@ -505,6 +578,51 @@ impl Problem {
             .map(|((x, px), q)| x * (0.5 * px + q))
             .sum()
     }
+}
+
+/// `out = op(M) x` for a dense `M` through faer's matrix–vector kernel, which dispatches
+/// to the CPU's SIMD width at run time (this crate's own loops are compiled for the
+/// baseline target); sparse `M` uses its own product. `op` transposes when `trans`.
+fn gemv(m: &Matrix, trans: bool, x: &[f64], out: &mut [f64]) {
+    let Matrix::Dense(d) = m else {
+        if trans {
+            m.mul_t_vec(x, out);
+        } else {
+            m.mul_vec(x, out);
+        }
+        return;
+    };
+    let (rows, cols) = (d.nrows(), d.ncols());
+    if rows == 0 || cols == 0 {
+        out.fill(0.0);
+        return;
+    }
+    // Row-major `rows × cols` is column-major `cols × rows`: the view is Mᵀ.
+    let mt = faer::MatRef::from_column_major_slice(d.data(), cols, rows);
+    let op = if trans { mt } else { mt.transpose() };
+    let x = faer::MatRef::from_column_major_slice(x, op.ncols(), 1);
+    let len = out.len();
+    let out = faer::MatMut::from_column_major_slice_mut(out, len, 1);
+    faer::linalg::matmul::matmul(out, faer::Accum::Replace, op, x, 1.0, faer::Par::Seq);
+}
+
+/// What [`Problem::measure`] returns: the true residuals and objective of a point and the
+/// infinity norms and inner products that OSQP-style relative tolerances and the duality
+/// gap are made of.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub(crate) struct PointMeasures {
+    pub prim_res: f64,
+    pub dual_res: f64,
+    pub objective: f64,
+    pub ax_inf: f64,
+    pub x_inf: f64,
+    pub px_inf: f64,
+    pub aty_inf: f64,
+    pub q_inf: f64,
+    pub y_box_inf: f64,
+    /// xᵀPx and qᵀx.
+    pub xpx: f64,
+    pub qx: f64,
 }
 
 fn same_structure(a: &Matrix, b: &Matrix) -> bool {

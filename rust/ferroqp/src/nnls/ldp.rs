@@ -10,12 +10,17 @@
 //! minimizer (a lower bound on `‖u*‖`), so that the NNLS columns `[M_kᵀ; d_k]` all have norms
 //! in `[1, √2]` for the constraints that matter, whatever the units of the problem.
 
-use super::kernels::dot;
+use super::kernels::{dot, mat_t_vec};
 use crate::linalg::DenseCholesky;
 use crate::matrix::Matrix;
 use crate::problem::{lower_bound, upper_bound};
 use crate::Problem;
 use faer::{Mat, MatMut, Par};
+
+/// Below this size the box columns come from one triangular solve on the unit columns
+/// rather than from faer's triangular inversion: measured faster up to n = 100 (16.7 against
+/// 19.9 µs of setup at n = 50, box-only QPs), level at 200–400.
+const INVERT_MIN_N: usize = 128;
 
 /// Floor of the entering thresholds, relative to the normalized data.
 const WEIGHT_ROUNDING: f64 = 1e-13;
@@ -41,6 +46,8 @@ pub(super) struct Ldp {
     pub(super) thr: Vec<f64>,
     /// `L⁻¹c` for the current linear term `c`.
     pub(super) t: Vec<f64>,
+    /// `M_r t / ν_r` per row (work vector of `set_linear`).
+    mtt: Vec<f64>,
 }
 
 #[inline]
@@ -81,9 +88,9 @@ impl Ldp {
             );
         }
         let nb = box_var.len();
-        if 3 * nb >= n {
+        if 3 * nb >= n && n > INVERT_MIN_N {
             // Box rows are unit vectors, so their columns are columns of L⁻¹: one triangular
-            // inversion (n³/3 flops) instead of a solve per box (n² each).
+            // inversion (n³/6 flops) instead of a solve per box (n² each).
             let mut inv = Mat::<f64>::zeros(n, n);
             faer::linalg::triangular_inverse::invert_lower_triangular(
                 inv.as_mut(),
@@ -110,9 +117,11 @@ impl Ldp {
         let mut nu = vec![0.0; rows];
         for r in 0..rows {
             let col = &mut mt[r * n..(r + 1) * n];
-            let norm = col.iter().map(|v| v * v).sum::<f64>().sqrt();
+            // `dot`'s four accumulators: a plain sum is a chain of dependent additions.
+            let norm = dot(col, col).sqrt();
             if norm > f64::MIN_POSITIVE {
-                col.iter_mut().for_each(|v| *v /= norm);
+                let inv = 1.0 / norm;
+                col.iter_mut().for_each(|v| *v *= inv);
                 nu[r] = norm;
             }
         }
@@ -129,6 +138,7 @@ impl Ldp {
             delta: 1.0,
             thr: vec![0.0; 2 * rows],
             t: vec![0.0; n],
+            mtt: vec![0.0; rows],
         };
         ldp.set_bounds(problem);
         ldp
@@ -173,8 +183,9 @@ impl Ldp {
         self.chol.solve_l(&mut self.t);
         let mut worst = 0.0f64;
         let mut largest = 0.0f64;
+        mat_t_vec(&self.mt, self.n, self.rows(), &self.t, &mut self.mtt);
         for r in 0..self.rows() {
-            let mt = dot(self.col(r), &self.t);
+            let mt = self.mtt[r];
             for k in [2 * r, 2 * r + 1] {
                 if self.allowed[k] {
                     let d = self.sb[k] + sign(k) * mt;
