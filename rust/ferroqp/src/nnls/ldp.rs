@@ -117,11 +117,12 @@ impl Ldp {
         let mut nu = vec![0.0; rows];
         for r in 0..rows {
             let col = &mut mt[r * n..(r + 1) * n];
-            // `dot`'s four accumulators: a plain sum is a chain of dependent additions.
-            let norm = dot(col, col).sqrt();
+            // A plain sum, not `dot`'s four accumulators: the faster sum rounds differently,
+            // and QBORE3D and QGROW7 (objectives of 1e5–4e7 against qpbenchmark's absolute
+            // 1e-9 gap) then end short of 1e-9 where this one reaches it.
+            let norm = col.iter().map(|v| v * v).sum::<f64>().sqrt();
             if norm > f64::MIN_POSITIVE {
-                let inv = 1.0 / norm;
-                col.iter_mut().for_each(|v| *v *= inv);
+                col.iter_mut().for_each(|v| *v /= norm);
                 nu[r] = norm;
             }
         }
