@@ -12,6 +12,7 @@ from conftest import (
     kkt_residuals,
     random_feasible_qp,
 )
+from ferroqp.bench.families import prediction_matrices
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -22,14 +23,7 @@ def condensed_mpc(rng: np.random.Generator, nx: int, nu: int, horizon: int):
     a = rng.standard_normal((nx, nx))
     a *= 0.95 / max(abs(np.linalg.eigvals(a)))
     b = rng.standard_normal((nx, nu))
-    su = np.zeros((horizon * nx, horizon * nu))
-    sx = np.zeros((horizon * nx, nx))
-    power = np.eye(nx)
-    for i in range(horizon):
-        power = a @ power
-        sx[i * nx : (i + 1) * nx] = power
-        for j in range(i + 1):
-            su[i * nx : (i + 1) * nx, j * nu : (j + 1) * nu] = np.linalg.matrix_power(a, i - j) @ b
+    sx, su = prediction_matrices(a, b, horizon)
     p = su.T @ su + 0.1 * np.eye(horizon * nu)
     return 0.5 * (p + p.T), su.T @ sx, a, b, su
 

@@ -9,6 +9,7 @@ import ferroqp
 import numpy as np
 import pytest
 from conftest import QP, clarabel_reference, kkt_residuals, random_feasible_qp
+from ferroqp.bench.families import prediction_matrices
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -164,14 +165,7 @@ def mpc_sequence(steps: int = 40, horizon: int = 20):
     A = np.array([[1.0, dt], [0.0, 1.0]])
     B = np.array([[0.5 * dt * dt], [dt]])
     N = horizon
-    S = np.zeros((2 * N, N))
-    T = np.zeros((2 * N, 2))
-    Ak = np.eye(2)
-    for i in range(N):
-        Ak = A @ Ak
-        T[2 * i : 2 * i + 2] = Ak
-        for j in range(i + 1):
-            S[2 * i : 2 * i + 2, j : j + 1] = np.linalg.matrix_power(A, i - j) @ B
+    T, S = prediction_matrices(A, B, N)
     Qbar = np.kron(np.eye(N), np.diag([10.0, 1.0]))
     H = S.T @ Qbar @ S + 0.1 * np.eye(N)
     F = S.T @ Qbar @ T
@@ -245,16 +239,7 @@ def _condensed_mpc(n_in: int, horizon: int) -> QP:
         A[2 * i, 2 * i + 1] = 0.1
         B[2 * i + 1, i] = 0.1
     n = n_in * horizon
-    S = np.zeros((nx * horizon, n))
-    T = np.zeros((nx * horizon, nx))
-    Ak = np.eye(nx)
-    for k in range(horizon):
-        Ak = A @ Ak
-        T[k * nx : (k + 1) * nx] = Ak
-        for j in range(k + 1):
-            S[k * nx : (k + 1) * nx, j * n_in : (j + 1) * n_in] = (
-                np.linalg.matrix_power(A, k - j) @ B
-            )
+    T, S = prediction_matrices(A, B, horizon)
     x0 = np.tile([1.0, 0.0], n_in)
     P = S.T @ S + 0.1 * np.eye(n)
     q = S.T @ (T @ x0)

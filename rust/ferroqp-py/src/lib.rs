@@ -249,6 +249,14 @@ struct CoreSolver {
     inner: Solver,
 }
 
+/// The method named by `method` and the default settings with `settings` applied.
+fn method_and_settings(method: &str, settings: &Bound<'_, PyDict>) -> PyResult<(Method, Settings)> {
+    let method: Method = method.parse().map_err(to_py)?;
+    let mut s = Settings::default();
+    apply_settings(&mut s, settings)?;
+    Ok((method, s))
+}
+
 #[pymethods]
 impl CoreSolver {
     #[new]
@@ -267,9 +275,7 @@ impl CoreSolver {
         ub: Option<&Bound<'_, PyAny>>,
         settings: &Bound<'_, PyDict>,
     ) -> PyResult<Self> {
-        let method: Method = method.parse().map_err(to_py)?;
-        let mut s = Settings::default();
-        apply_settings(&mut s, settings)?;
+        let (method, s) = method_and_settings(method, settings)?;
         let p = matrix_arg("P", p)?;
         let q = vec_arg("q", q)?;
         let a = match a {
@@ -324,9 +330,7 @@ impl CoreSolver {
         ub: Option<&Bound<'_, PyAny>>,
         settings: &Bound<'_, PyDict>,
     ) -> PyResult<Self> {
-        let method: Method = method.parse().map_err(to_py)?;
-        let mut s = Settings::default();
-        apply_settings(&mut s, settings)?;
+        let (method, s) = method_and_settings(method, settings)?;
         let q = vec_arg("q", q)?;
         let n = q.len();
         if n == 0 {
