@@ -6,7 +6,8 @@ cd "$(dirname "$0")/.."
 extras="${1:-}"
 # The sim extra renders `ferroqp walk --video` offscreen through EGL (Mesa): install its
 # Debian packages if they are missing.
-if [[ ",$extras," == *",sim,"* ]] && ! ldconfig -p | grep -q libEGL_mesa; then
+# (grep without -q: an early exit would SIGPIPE ldconfig and fail the pipeline.)
+if [[ ",$extras," == *",sim,"* ]] && ! ldconfig -p | grep libEGL_mesa >/dev/null; then
     sudo=""
     [ "$(id -u)" -ne 0 ] && sudo="sudo"
     $sudo apt-get update -qq && $sudo apt-get install -y -qq libegl1 libegl-mesa0 libgl1-mesa-dri

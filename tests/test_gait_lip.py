@@ -90,6 +90,17 @@ def test_warm_started_ismpc_matches_a_tight_reference() -> None:
         x = step.next_state
 
 
+def test_auto_footsteps_run_past_the_end_of_the_plan() -> None:
+    # Once the last footstep has landed nothing is left to re-anchor (an IndexError before).
+    plan = plan_from_velocity(0.2, 0.0, 0.0, 3.0)
+    mpc = ISMPC(plan, ETA, auto_footsteps=True)
+    x = np.zeros((2, 3))
+    for k in range(round((plan.end() + 0.5) / DT)):
+        step = mpc.solve(k * DT, x)
+        assert step.status == "solved", k
+        x = step.next_state
+
+
 def test_footstep_pattern_rejects_a_retimed_plan() -> None:
     plan = plan_from_velocity(0.2, 0.0, 0.0, 8.0)
     mpc = ISMPC(plan, ETA, auto_footsteps=True)
@@ -132,7 +143,7 @@ def test_discretization_matches_lip() -> None:
     x, zdot, h = np.array([0.01, 0.1, 0.0]), 0.3, 1e-5
     for _ in range(round(DT / h)):  # fine Euler integration of c̈ = η²(c − z), ż = const
         x = x + h * np.array([x[1], ETA**2 * (x[0] - x[2]), zdot])
-    np.testing.assert_allclose(A @ np.array([0.01, 0.1, 0.0]) + B * zdot, x, atol=5e-5)
+    np.testing.assert_allclose(A @ np.array([0.01, 0.1, 0.0]) + B * zdot, x, atol=1e-5)
 
 
 def test_planner_alternates_and_respects_limits() -> None:

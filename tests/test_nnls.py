@@ -248,6 +248,13 @@ def _condensed_mpc(n_in: int, horizon: int) -> QP:
     return QP(P, q, G, h, None, None, -np.ones(n), np.ones(n), strictly_convex=True)
 
 
+def test_auto_second_tier_names_a_bad_setting(rng):
+    # The budgeted tier reads max_iter itself; a malformed value still gets the core's error.
+    qp = random_feasible_qp(rng, 200, 40, 0, False)
+    with pytest.raises(ferroqp.InvalidSettingsError, match="max_iter"):
+        ferroqp.solve_problem(qp.qpsolvers_problem(False), max_iter="many")
+
+
 def test_auto_second_tier_keeps_nnls_on_mpc():
     qp = _condensed_mpc(4, 50)  # n = 200: the budgeted tier
     sol = ferroqp.solve_problem(qp.qpsolvers_problem(False), **TIGHT)

@@ -194,14 +194,14 @@ def _budgeted(make: Any, settings: dict[str, Any], budget: int, x0: Any) -> dict
     """The second tier of ``"auto"`` (:func:`auto_plan`): NNLS within ``budget`` active-set
     changes, then ADMM if it did not finish within the tolerances: cold after the budget ran
     out, warm-started from NNLS's point and duals after an answer short of the tolerances."""
-    user_cap = settings.get("nnls_max_changes") or settings.get("max_iter")
-    cap = budget if not user_cap else min(budget, int(user_cap))
+    user_cap = _user_cap(settings)
+    cap = budget if not user_cap else min(budget, user_cap)
     nnls = make("nnls", {**settings, "nnls_max_changes": cap})
     if x0 is not None:
         nnls.warm_start(x0, None)
     first = nnls.solve()
     first["method"] = "nnls"
-    if first["status"] not in _HAND_OVER or (user_cap and cap >= int(user_cap)):
+    if first["status"] not in _HAND_OVER or (user_cap and cap >= user_cap):
         return first  # done, infeasible, or the user's own cap or time limit ended it
     st = dict(settings)
     spent = first["setup_time"] + first["solve_time"]
@@ -215,14 +215,35 @@ def _budgeted(make: Any, settings: dict[str, Any], budget: int, x0: Any) -> dict
     if first["status"] != "max_iterations" and np.all(np.isfinite(first["x"])):
         y = first["y"] if np.all(np.isfinite(first["y"])) else None
         admm.warm_start(first["x"], y)
+    elif x0 is not None:
+        admm.warm_start(x0, None)  # the user's initial point, as for a plain ADMM solve
     second = admm.solve()
-    if _RANK.get(second["status"], 2) > _RANK.get(first["status"], 2):
-        return first
-    second["method"] = "nnls+admm"
-    second["setup_time"] += first["setup_time"]
-    second["solve_time"] += first["solve_time"]
-    second["nnls_iterations"] = first["iterations"]
-    return second
+    # Both stages ran: their times add up, whichever answer is kept.
+    kept = first if _RANK.get(second["status"], 2) > _RANK.get(first["status"], 2) else second
+    kept = dict(kept)
+    kept["method"] = "nnls+admm"
+    kept["setup_time"] = first["setup_time"] + second["setup_time"]
+    kept["solve_time"] = first["solve_time"] + second["solve_time"]
+    kept["nnls_iterations"] = first["iterations"]
+    return kept
+
+
+def _user_cap(settings: dict[str, Any]) -> int | None:
+    """The cap on NNLS's work the user set: ``nnls_max_changes``, else a ``max_iter``
+    changed from its default (as the core reads them). A malformed value is left to the
+    core's validation, which names the setting."""
+    for key in ("nnls_max_changes", "max_iter"):
+        value = settings.get(key)
+        if value is None or (key == "max_iter" and value == _DEFAULTS["max_iter"]):
+            continue
+        try:
+            cap = int(value)
+        except (TypeError, ValueError):
+            return None
+        if cap > 0 and cap == value:
+            return cap
+        return None
+    return None
 
 
 def solve_problem(
@@ -243,7 +264,8 @@ def solve_problem(
         ``"auto"`` (see :func:`auto_plan`) or a method name from ``ferroqp.METHODS``.
         ``extras["method"]`` says what ran: a method name, or ``"nnls+admm"`` when "auto"
         handed over from NNLS to ADMM (then ``extras["nnls_iterations"]`` holds NNLS's
-        active-set changes and the times are the sums of both stages).
+        active-set changes, the times are the sums of both stages, and the answer is the
+        better-graded of the two).
     initvals :
         Primal guess used to warm-start the solver.
     verbose :

@@ -287,7 +287,7 @@ class ISMPC:
             raise ValueError(f"footstep_offset must be 2 finite numbers, got {footstep_offset}")
         C, M, plan, foot = self.C, self.M, self.plan, self.foot
         first_free = self.landed(t) + 1 if self.auto else len(plan)
-        if self.auto and 0 <= self._prev_first_free < first_free:
+        if self.auto and 0 <= self._prev_first_free < min(first_free, len(plan)):
             self._reanchor(range(self._prev_first_free, min(first_free, len(plan))))
         times = t + self.delta * np.arange(1, max(self.P, C) + 1)
         ph = support_phase(plan, times[:C])

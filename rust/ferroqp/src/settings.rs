@@ -35,9 +35,10 @@ pub struct Settings {
     pub delta: f64,
     /// Iterative-refinement steps while polishing.
     pub polish_refine_iter: usize,
-    /// ADMM: also polish a solution the iterations reached on their own. Off, polishing is
-    /// only the early exit tried once the active set has settled: fewer factorizations per
-    /// solve, for warm-started loops that need the tolerance and not machine accuracy.
+    /// ADMM: also polish a solution the iterations brought within the tolerances. Off, such
+    /// a solve ends unpolished (polishing stays the early exit tried once the active set has
+    /// settled, and still follows a `SolvedInaccurate` end): fewer factorizations per solve,
+    /// for warm-started loops that need the tolerance and not machine accuracy.
     pub polish_converged: bool,
     /// Start from the previous solution on repeated solves.
     pub warm_start: bool,

@@ -768,17 +768,21 @@ impl QpMethod for Admm {
                 iterations = iter;
                 break;
             }
-            if let Some(cert) = self.primal_infeasibility(s.eps_prim_inf) {
-                status = Status::PrimalInfeasible;
-                certificate = Some(cert);
-                iterations = iter;
-                break;
-            }
-            if let Some(cert) = self.dual_infeasibility(s.eps_dual_inf) {
-                status = Status::DualInfeasible;
-                certificate = Some(cert);
-                iterations = iter;
-                break;
+            // The certificates read the iterate differences since the last check, which only
+            // a check iteration has saved (a time-out can land between checks).
+            if is_check {
+                if let Some(cert) = self.primal_infeasibility(s.eps_prim_inf) {
+                    status = Status::PrimalInfeasible;
+                    certificate = Some(cert);
+                    iterations = iter;
+                    break;
+                }
+                if let Some(cert) = self.dual_infeasibility(s.eps_dual_inf) {
+                    status = Status::DualInfeasible;
+                    certificate = Some(cert);
+                    iterations = iter;
+                    break;
+                }
             }
             if timed_out {
                 status = if res.nearly() {

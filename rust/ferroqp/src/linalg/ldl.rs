@@ -48,7 +48,8 @@ impl SparseLdl {
     /// [`Self::analyze`] with a given elimination order (`perm[k]` is the original index of
     /// the `k`-th pivot) instead of AMD's: e.g. a large matrix's order restricted to one of its
     /// principal submatrices, whose fill it bounds, so the submatrix skips its own ordering.
-    pub fn analyze_ordered(upper: &CscMatrix, perm: Vec<usize>) -> (Self, Vec<usize>) {
+    /// `perm` must be a permutation of `0..n` (crate-internal callers build it so).
+    pub(crate) fn analyze_ordered(upper: &CscMatrix, perm: Vec<usize>) -> (Self, Vec<usize>) {
         let n = upper.ncols();
         debug_assert_eq!(perm.len(), n);
         let mut iperm = vec![0; n];
