@@ -75,8 +75,8 @@ def support_phase(plan: FootstepPlan, times: npt.ArrayLike) -> SupportPhase:
     durations[1:-1] = np.diff(plan.starts[1:])
     if n > 2:
         durations[-1] = durations[-2]
-    elapsed = np.minimum((t - plan.starts[j]) / durations[j], 1.0)
     tau = (t - plan.starts[j]) / durations[j]
+    elapsed = np.minimum(tau, 1.0)
     # Steps in between: single support on f_j, then the region moves from f_j to f_{j+1}.
     a, b = j.copy(), j + 1
     single = (tau < plan.ss_fraction) & (j > 0) & (j < n - 1)

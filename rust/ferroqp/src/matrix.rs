@@ -435,6 +435,8 @@ impl Matrix {
 #[inline]
 pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
     // Four accumulators let the compiler vectorize without reassociating the caller's sum.
+    let n = a.len().min(b.len());
+    let (a, b) = (&a[..n], &b[..n]);
     let mut acc = [0.0f64; 4];
     let chunks = a.len() / 4;
     for c in 0..chunks {
@@ -466,6 +468,16 @@ mod tests {
         let d = DenseMatrix::new("A", 2, 3, vec![1.0, 0.0, 2.0, 0.0, 3.0, 4.0]).unwrap();
         let s = CscMatrix::from_dense(&d);
         (d, s)
+    }
+
+    #[test]
+    fn dot_matches_the_naive_sum() {
+        for n in 0..11 {
+            let a: Vec<f64> = (0..n).map(|i| i as f64 + 0.5).collect();
+            let b: Vec<f64> = (0..n).map(|i| 2.0 - i as f64).collect();
+            let naive: f64 = a.iter().zip(&b).map(|(x, y)| x * y).sum();
+            assert!((dot(&a, &b) - naive).abs() <= 1e-12 * (1.0 + naive.abs()));
+        }
     }
 
     #[test]

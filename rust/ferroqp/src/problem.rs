@@ -4,6 +4,7 @@
 use crate::error::{Error, Result};
 use crate::linalg::{DenseCholesky, SparseLdl};
 use crate::matrix::{CscMatrix, DenseMatrix, Matrix};
+use crate::Settings;
 
 /// Which part of `P` the caller passes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -569,6 +570,22 @@ impl Problem {
         m
     }
 
+    /// [`Problem::measure`] with work vectors of its own, or `None` when `x` is not finite
+    /// (a solution reports NaN residuals then).
+    pub(crate) fn measure_point(
+        &self,
+        x: &[f64],
+        y: &[f64],
+        y_box: &[f64],
+    ) -> Option<PointMeasures> {
+        if !x.iter().all(|v| v.is_finite()) {
+            return None;
+        }
+        let (n, m) = (self.n(), self.m());
+        let (mut ax, mut px, mut aty) = (vec![0.0; m], vec![0.0; n], vec![0.0; n]);
+        Some(self.measure((x, y, y_box), &mut ax, &mut px, &mut aty))
+    }
+
     /// ½xᵀPx + qᵀx.
     pub fn objective(&self, x: &[f64], px: &mut [f64]) -> f64 {
         self.p.sym_mul_vec(x, px);
@@ -623,6 +640,31 @@ pub(crate) struct PointMeasures {
     /// xᵀPx and qᵀx.
     pub xpx: f64,
     pub qx: f64,
+}
+
+impl PointMeasures {
+    /// OSQP's primal tolerance for this point: eps_abs + eps_rel·max(‖Ax‖, ‖x‖).
+    pub fn eps_prim(&self, s: &Settings) -> f64 {
+        s.eps_abs + s.eps_rel * self.ax_inf.max(self.x_inf)
+    }
+
+    /// OSQP's dual tolerance for this point: eps_abs + eps_rel·max(‖Px‖, ‖Aᵀy‖, ‖q‖, ‖y_box‖).
+    pub fn eps_dual(&self, s: &Settings) -> f64 {
+        s.eps_abs
+            + s.eps_rel
+                * self
+                    .px_inf
+                    .max(self.aty_inf)
+                    .max(self.q_inf)
+                    .max(self.y_box_inf)
+    }
+
+    /// `(prim_res, dual_res, objective)` of a measured point, NaN for none.
+    pub fn report(k: Option<&Self>) -> (f64, f64, f64) {
+        k.map_or((f64::NAN, f64::NAN, f64::NAN), |k| {
+            (k.prim_res, k.dual_res, k.objective)
+        })
+    }
 }
 
 fn same_structure(a: &Matrix, b: &Matrix) -> bool {

@@ -15,7 +15,7 @@ mod scaling;
 
 use crate::error::Result;
 use crate::matrix::{CscMatrix, Matrix};
-use crate::problem::{lower_bound, upper_bound};
+use crate::problem::{lower_bound, upper_bound, PointMeasures};
 use crate::{Certificate, PolishStatus, Problem, QpMethod, Settings, Solution, Status, Triangle};
 use constraints::Constraints;
 use kkt::{Kkt, KktFailure};
@@ -568,13 +568,8 @@ impl Admm {
         } else {
             status
         };
-        let (prim_res, dual_res, objective) = if x.iter().all(|v| v.is_finite()) {
-            let (p, d) = self.problem.residuals(&x, &y, &y_box);
-            let mut px = vec![0.0; n];
-            (p, d, self.problem.objective(&x, &mut px))
-        } else {
-            (f64::NAN, f64::NAN, f64::NAN)
-        };
+        let measures = self.problem.measure_point(&x, &y, &y_box);
+        let (prim_res, dual_res, objective) = PointMeasures::report(measures.as_ref());
         let objective = match status {
             Status::PrimalInfeasible => f64::INFINITY,
             Status::DualInfeasible => f64::NEG_INFINITY,

@@ -9,7 +9,7 @@
 
 use super::operator::gather_rows_t;
 use crate::linalg::DenseCholesky;
-use crate::matrix::Matrix;
+use crate::matrix::{axpy, dot, Matrix};
 use faer::linalg::triangular_solve::solve_lower_triangular_in_place;
 use faer::{Mat, Par};
 
@@ -38,14 +38,6 @@ pub(super) fn project(q: &Mat<f64>, t: &mut [f64], c: &mut [f64]) {
     for (j, &cj) in c.iter().enumerate() {
         axpy(-cj, q.col_as_slice(j), t);
     }
-}
-
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
-}
-
-fn axpy(alpha: f64, x: &[f64], y: &mut [f64]) {
-    y.iter_mut().zip(x).for_each(|(yi, xi)| *yi += alpha * xi);
 }
 
 impl Equalities {

@@ -28,7 +28,7 @@ mod operator;
 use crate::error::{Error, Result};
 use crate::linalg::DenseCholesky;
 use crate::matrix::Matrix;
-use crate::problem::{lower_bound, upper_bound};
+use crate::problem::{lower_bound, upper_bound, PointMeasures};
 use crate::{Certificate, PolishStatus, Problem, QpMethod, Settings, Solution, Status, Triangle};
 use bound::BoundData;
 use equality::Equalities;
@@ -575,19 +575,19 @@ impl Gpad {
         } else {
             self.primal_dual()
         };
-        let (prim_res, dual_res, objective) = if x.iter().all(|v| v.is_finite()) {
-            let (p, d) = self.problem.residuals(&x, &y, &y_box);
-            let mut px = vec![0.0; n];
-            (p, d, self.problem.objective(&x, &mut px))
-        } else {
-            (f64::NAN, f64::NAN, f64::NAN)
-        };
+        let measures = self.problem.measure_point(&x, &y, &y_box);
+        let (prim_res, dual_res, objective) = PointMeasures::report(measures.as_ref());
         let objective = if status == Status::PrimalInfeasible {
             f64::INFINITY
         } else {
             objective
         };
-        if status == Status::Solved && !self.true_residuals_ok(&x, &y, &y_box, prim_res, dual_res) {
+        // The true residuals against the tolerances, scaled as in ADMM.
+        let within = measures.is_some_and(|k| {
+            let s = &self.settings;
+            prim_res <= k.eps_prim(s) && dual_res <= k.eps_dual(s)
+        });
+        if status == Status::Solved && !within {
             status = Status::SolvedInaccurate;
         }
         Solution {
@@ -606,22 +606,6 @@ impl Gpad {
             certificate: None,
             message,
         }
-    }
-
-    /// The true residuals against the tolerances, scaled as in ADMM.
-    fn true_residuals_ok(&self, x: &[f64], y: &[f64], y_box: &[f64], prim: f64, dual: f64) -> bool {
-        let pr = &self.problem;
-        let inf = |v: &[f64]| v.iter().fold(0.0f64, |a, b| a.max(b.abs()));
-        let (n, m) = (pr.n(), pr.m());
-        let (mut ax, mut px, mut aty) = (vec![0.0; m], vec![0.0; n], vec![0.0; n]);
-        pr.a().mul_vec(x, &mut ax);
-        pr.p().sym_mul_vec(x, &mut px);
-        pr.a().mul_t_vec(y, &mut aty);
-        let s = &self.settings;
-        let eps_prim = s.eps_abs + s.eps_rel * inf(&ax).max(inf(x));
-        let eps_dual =
-            s.eps_abs + s.eps_rel * inf(&px).max(inf(&aty)).max(inf(y_box)).max(inf(pr.q()));
-        prim <= eps_prim && dual <= eps_dual
     }
 
     /// One GPAD step from (y, yp) with momentum β into (yn, rn); returns false if the

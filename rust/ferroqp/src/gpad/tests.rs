@@ -209,19 +209,27 @@ fn reference(pr: Problem) -> Solution {
     sol
 }
 
+/// Absolute tolerance `eps`, no iteration limit in practice, and the given `gpad_form`.
+fn form_settings(eps: f64, form: usize) -> Settings {
+    Settings {
+        eps_abs: eps,
+        eps_rel: 0.0,
+        max_iter: 1_000_000,
+        gpad_form: form,
+        ..Default::default()
+    }
+}
+
 #[test]
 fn equalities_agree_with_nnls_in_every_form_and_bound_holds() {
     for seed in 0..6 {
         let ref_sol = reference(random_with_equalities(12, 6, 2, seed));
         for form in 1..=3 {
-            let s = Settings {
-                eps_abs: 1e-7,
-                eps_rel: 0.0,
-                max_iter: 1_000_000,
-                gpad_form: form,
-                ..Default::default()
-            };
-            let mut g = Gpad::new(random_with_equalities(12, 6, 2, seed), s).unwrap();
+            let mut g = Gpad::new(
+                random_with_equalities(12, 6, 2, seed),
+                form_settings(1e-7, form),
+            )
+            .unwrap();
             assert_eq!(g.eq.len(), 2);
             let bound = g.iteration_bound(1e-7).expect("a Slater point on Ex = e");
             let sol = g.solve();
@@ -313,14 +321,7 @@ fn observed_iterations_within_bound_and_forms_agree() {
     for seed in 0..6 {
         let mut xs = vec![];
         for form in 1..=3 {
-            let s = Settings {
-                eps_abs: 1e-6,
-                eps_rel: 0.0,
-                max_iter: 1_000_000,
-                gpad_form: form,
-                ..Default::default()
-            };
-            let mut g = Gpad::new(random_boxed(12, 6, seed), s).unwrap();
+            let mut g = Gpad::new(random_boxed(12, 6, seed), form_settings(1e-6, form)).unwrap();
             let bound = g.iteration_bound(1e-6).expect("0 is a Slater point");
             let sol = g.solve();
             assert_eq!(sol.status, Status::Solved);

@@ -2,7 +2,7 @@
 //! as columns enter (one forward solve) and leave (one rank-1 update of the trailing block),
 //! so the active set never refactors from scratch. Storage is sized once.
 
-use super::kernels::dot;
+use crate::matrix::dot;
 
 /// A column whose squared distance to the span of the others is below this fraction of its
 /// squared norm is treated as linearly dependent and not admitted.

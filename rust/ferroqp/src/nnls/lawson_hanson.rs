@@ -8,8 +8,9 @@
 //! violation of the current LDP point, which is what the entering tolerance is set against.
 
 use super::gram::GramFactor;
-use super::kernels::{dot, mat_t_vec};
+use super::kernels::mat_t_vec;
 use super::ldp::{sign, Ldp};
+use crate::matrix::dot;
 use std::time::Instant;
 
 /// Relative decrease of the NNLS objective that counts as progress.

@@ -10,8 +10,9 @@
 //! minimizer (a lower bound on `‖u*‖`), so that the NNLS columns `[M_kᵀ; d_k]` all have norms
 //! in `[1, √2]` for the constraints that matter, whatever the units of the problem.
 
-use super::kernels::{dot, mat_t_vec};
+use super::kernels::mat_t_vec;
 use crate::linalg::DenseCholesky;
+use crate::matrix::dot;
 use crate::matrix::Matrix;
 use crate::problem::{lower_bound, upper_bound};
 use crate::Problem;

@@ -418,8 +418,7 @@ impl Nnls {
     fn grade(&self, sol: &mut Solution, k: &PointMeasures, limit: Option<Status>) -> f64 {
         let s = &self.settings;
         let pr = &self.problem;
-        let eps_p = s.eps_abs + s.eps_rel * k.ax_inf.max(k.x_inf);
-        let eps_d = s.eps_abs + s.eps_rel * k.px_inf.max(k.aty_inf).max(k.q_inf).max(k.y_box_inf);
+        let (eps_p, eps_d) = (k.eps_prim(s), k.eps_dual(s));
         // Duality gap |xᵀPx + qᵀx + support of the bounds at the duals|, as qpsolvers and
         // qpbenchmark measure it.
         let sup = pr.bound_support(&sol.y, &sol.y_box);
