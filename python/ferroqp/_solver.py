@@ -154,8 +154,14 @@ class Solver:
         """A-priori bound on the iterations needed to reach accuracy ``eps``.
 
         Only methods with a complexity certificate (``"gpad"``) have one; the others return
-        None. GPAD also returns None when its Slater-point candidates (the minimizers of the
-        objective and of ``xᵀPx`` on the equality rows) violate an inequality, or P is not
-        positive definite. The observed iteration count never exceeds the bound.
+        None. GPAD's bound needs a Slater point (on the equality rows, strictly inside every
+        other row and bound): it tries the minimizers of the objective and of ``xᵀPx`` on the
+        equality rows, and the first call after a data update also runs a phase-1 search (a
+        few GPAD solves with the rows shrunk; its cost is that of one to three cold solves),
+        whose point is verified from the data. It returns None when none is found (e.g. when
+        the rows leave no interior), with redundant equality rows, or when P is not positive
+        definite. The bound counts from the start the next solve uses (a warm start enters
+        through its distance from the optimum) and is conservative, often by many orders of
+        magnitude (BENCHMARKS.md, GPAD); the observed iteration count never exceeds it.
         """
         return self._core.iteration_bound(float(eps))

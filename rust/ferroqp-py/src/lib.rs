@@ -520,11 +520,12 @@ impl CoreSolver {
     }
 
     /// A-priori iteration bound for accuracy `eps`, or None when the method has none.
-    fn iteration_bound(&self, eps: f64) -> PyResult<Option<usize>> {
+    fn iteration_bound(&mut self, py: Python<'_>, eps: f64) -> PyResult<Option<usize>> {
         if !(eps.is_finite() && eps > 0.0) {
             return Err(setting_err("eps", "must be a finite number > 0"));
         }
-        guarded(|| self.inner.iteration_bound(eps))
+        let inner = &mut self.inner;
+        py.detach(|| guarded(|| inner.iteration_bound(eps)))
     }
 
     /// Current settings as a dict.

@@ -24,7 +24,7 @@ pub trait QpMethod: Send + Sync {
     fn warm_start(&mut self, x: Option<&[f64]>, y: Option<&[f64]>) -> Result<()>;
     /// An a-priori bound on the iterations needed for accuracy `eps`, for methods that have
     /// one (GPAD); `None` otherwise.
-    fn iteration_bound(&self, eps: f64) -> Option<usize> {
+    fn iteration_bound(&mut self, eps: f64) -> Option<usize> {
         let _ = eps;
         None
     }

@@ -117,6 +117,9 @@ pub struct Gpad {
     /// The objective at x₀; x₀ and x_eq are the Slater-point candidates of the bound.
     v0: f64,
     lipschitz: f64,
+    /// Ŷ from a phase-1 Slater point for the current data (see [`Gpad::find_slater`]):
+    /// `None` until `iteration_bound` searches, infinite when the search found none.
+    slater_norm: Option<f64>,
     work: Work,
     primed: bool,
     setup_time: f64,
@@ -142,6 +145,10 @@ fn dual_rows(problem: &Problem) -> RowSets {
         .collect();
     RowSets { eq, ineq, boxed }
 }
+
+/// The phase-1 search for a Slater point stops a shrunk solve after this many iterations
+/// without a 1 % gain in its bound value.
+const STALL: usize = 200;
 
 /// A Cholesky pivot below this times max diag(P) means P is numerically singular.
 const PIVOT_TOL: f64 = 1e-12;
@@ -250,6 +257,7 @@ impl Gpad {
             q0: 0.0,
             v0: 0.0,
             lipschitz: 1.0,
+            slater_norm: None,
             problem,
             settings,
             chol,
@@ -271,6 +279,7 @@ impl Gpad {
     }
 
     fn scale_bounds(&mut self) {
+        self.slater_norm = None;
         let pr = &self.problem;
         let m = self.rows.a_rows.len();
         for (k, &i) in self.rows.a_rows.iter().enumerate() {
@@ -300,6 +309,7 @@ impl Gpad {
     /// d̂, g₀, p₀, q₀ and V(x₀) after a change of q or of the equalities' right-hand side.
     fn set_linear_term(&mut self) {
         let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
+        self.slater_norm = None;
         self.eq.set_rhs(self.problem.l());
         let (mut d, mut ax) = (
             std::mem::take(&mut self.dhat),
@@ -463,7 +473,8 @@ impl Gpad {
     }
 
     /// Data of the iteration bound for the start the next solve uses; `None` without a
-    /// Slater point: neither x₀ nor x_eq (on Ex = e) strictly inside every dualized row,
+    /// Slater point: neither x₀ nor x_eq (on Ex = e) strictly inside every dualized row nor
+    /// a point from the phase-1 search (if `iteration_bound` ran it for the current data),
     /// which is always the case with equality rows that could not be eliminated.
     fn bound_data(&self) -> Option<BoundData> {
         if self.failure.is_some() {
@@ -490,6 +501,9 @@ impl Gpad {
                 best = best.min((v - v_lower).max(0.0) / margin);
             }
         }
+        if let Some(norm) = self.slater_norm {
+            best = best.min(norm);
+        }
         if !best.is_finite() {
             return None;
         }
@@ -504,6 +518,141 @@ impl Gpad {
             dual_norm: best,
             row_norm: self.rows.norm.iter().fold(0.0, |a: f64, &b| a.max(b)),
         })
+    }
+
+    /// Phase 1 of the bound: searches a Slater point z̄ (on Ex = e, strictly inside every
+    /// dualized row) with a small `(V(z̄) − V_eq)/γ̂`, γ̂ its smallest margin in scaled units,
+    /// and returns that value, a bound on ‖ŷ*‖₁ (see [`bound`], point 4), or `None`.
+    ///
+    /// GPAD itself runs on the problem with every row shrunk by γ in scaled units, for a few
+    /// γ (fractions of the narrowest two-sided row's half-width): its iterates x(y) lie on
+    /// Ex = e by construction, so each one whose residual is strictly inside the original
+    /// rows is a Slater point, and the best one seen is kept. The shrunk solves need not
+    /// converge (nor be feasible): the point kept is recomputed from its dual, and its
+    /// margins and objective evaluated from the data, so the value returned does not depend
+    /// on the accuracy of the search. Runs on scratch state: the start of the next solve is
+    /// kept.
+    fn find_slater(&mut self) -> Option<f64> {
+        let mg = self.rows.len();
+        if self.failure.is_some() || mg == 0 || self.eq.len() < self.sets.eq.len() {
+            return None;
+        }
+        let (lo, hi) = (self.lo.clone(), self.hi.clone());
+        let mut width = f64::INFINITY;
+        let mut spread = 0.0f64;
+        for k in 0..mg {
+            if lo[k].is_finite() && hi[k].is_finite() {
+                width = width.min(0.5 * (hi[k] - lo[k]));
+            }
+            for b in [lo[k], hi[k]] {
+                if b.is_finite() {
+                    spread = spread.max((b + self.dhat[k]).abs());
+                }
+            }
+        }
+        // Without two-sided rows, the distance of the bounds from x_eq gives the scale.
+        let gamma_ref = if width.is_finite() { width } else { spread };
+        if !(gamma_ref > 0.0 && gamma_ref.is_finite()) {
+            return None;
+        }
+        let (n, m) = (self.problem.n(), self.problem.m());
+        let saved = std::mem::replace(&mut self.work, Work::new(n, m, mg));
+        let v_eq = 0.5 * self.p0 + self.q0;
+        let mut best = f64::INFINITY;
+        let mut best_y = vec![0.0; mg];
+        let cap = 20 * mg + 2000;
+        for theta in [0.5, 0.2, 0.05] {
+            let gamma = theta * gamma_ref;
+            for k in 0..mg {
+                self.lo[k] = lo[k] + gamma;
+                self.hi[k] = hi[k] - gamma;
+            }
+            self.work.y.fill(0.0);
+            let (y, mut r) = (
+                std::mem::take(&mut self.work.y),
+                std::mem::take(&mut self.work.ry),
+            );
+            self.residual_map(&y, &mut r);
+            self.work.y = y;
+            self.work.ry = r;
+            self.reset_momentum();
+            let mut seg = 0usize;
+            let mut chk = self.check(&self.work.y, &self.work.ry);
+            let mut improved = 0usize;
+            for iter in 0..cap {
+                let beta = ((seg as f64 - 1.0) / (seg as f64 + 2.0)).max(0.0);
+                while !self.step(beta) && self.lipschitz.is_finite() {
+                    self.lipschitz *= 2.0;
+                }
+                self.accept();
+                seg += 1;
+                let prev_obj = chk.dual_obj;
+                chk = self.check(&self.work.y, &self.work.ry);
+                if !chk.dual_obj.is_finite() {
+                    break;
+                }
+                let w = &self.work;
+                let (mut margin, mut viol) = (f64::INFINITY, 0.0f64);
+                let (mut yr, mut dy, mut gy) = (0.0, 0.0, 0.0);
+                for k in 0..mg {
+                    let r = w.ry[k];
+                    margin = margin.min((hi[k] - r).min(r - lo[k]));
+                    viol = viol.max((self.lo[k] - r).max(r - self.hi[k]));
+                    yr += w.y[k] * r;
+                    dy += self.dhat[k] * w.y[k];
+                    gy += self.g0[k] * w.y[k];
+                }
+                if margin > 0.0 {
+                    let v = 0.5 * (-yr + dy + 2.0 * gy + self.p0) + self.q0 - dy - gy;
+                    let value = (v - v_eq).max(0.0) / margin;
+                    if value < best {
+                        if value < 0.99 * best {
+                            improved = iter;
+                        }
+                        best = value;
+                        best_y.copy_from_slice(&self.work.y);
+                    }
+                }
+                // Near the shrunk optimum, or no 1 % gain over the last STALL iterations.
+                let stalled = best.is_finite() && iter - improved >= STALL;
+                if stalled || (viol <= 0.05 * gamma && chk.gap <= 1e-3 * (1.0 + v_eq.abs())) {
+                    break;
+                }
+                if chk.dual_obj > prev_obj {
+                    seg = 0;
+                    self.reset_momentum();
+                }
+            }
+        }
+        self.lo = lo;
+        self.hi = hi;
+        let found = best.is_finite().then(|| {
+            self.work.y.copy_from_slice(&best_y);
+            let (x, _, _) = self.primal_dual();
+            self.slater_value(&x)
+        });
+        self.work = saved;
+        found.flatten()
+    }
+
+    /// `(V(x) − V_eq)/γ̂` for x on Ex = e, from the data, if x is strictly inside every
+    /// dualized row (γ̂ its smallest margin in scaled units).
+    fn slater_value(&mut self, x: &[f64]) -> Option<f64> {
+        let n = self.problem.n();
+        let mut r = vec![0.0; self.rows.len()];
+        let mut ax = std::mem::take(&mut self.work.ax);
+        self.g_mul(x, &mut ax, &mut r);
+        self.work.ax = ax;
+        let margin = (0..r.len())
+            .map(|k| (self.hi[k] - r[k]).min(r[k] - self.lo[k]))
+            .fold(f64::INFINITY, f64::min);
+        let mut px = vec![0.0; n];
+        self.problem.p().sym_mul_vec(x, &mut px);
+        let v: f64 = (0..n)
+            .map(|j| x[j] * (0.5 * px[j] + self.problem.q()[j]))
+            .sum();
+        let v_eq = 0.5 * self.p0 + self.q0;
+        (margin > 0.0).then(|| (v - v_eq).max(0.0) / margin)
     }
 
     /// Iterations during which restarts are allowed (see [`bound`], point 5).
@@ -888,10 +1037,15 @@ impl QpMethod for Gpad {
         sol
     }
 
-    /// Iterations the next `solve()` needs at most when `eps_abs ≥ eps` (see [`bound`]):
-    /// `None` without a Slater point (of the inequalities on Ex = e), with rank-deficient
+    /// Iterations the next `solve()` needs at most when `eps_abs ≥ eps` (see [`bound`]).
+    /// The first call after a change of the data runs the phase-1 search for a Slater point
+    /// ([`Gpad::find_slater`]; a few shrunk GPAD solves), kept until the next update; `None`
+    /// when no Slater point (of the inequalities on Ex = e) is found, with rank-deficient
     /// equality rows, or when P is not positive definite.
-    fn iteration_bound(&self, eps: f64) -> Option<usize> {
+    fn iteration_bound(&mut self, eps: f64) -> Option<usize> {
+        if self.slater_norm.is_none() {
+            self.slater_norm = Some(self.find_slater().unwrap_or(f64::INFINITY));
+        }
         let d = self.bound_data()?;
         let k = bound::iterations(&d, eps)?;
         let window = if self.settings.gpad_restart {

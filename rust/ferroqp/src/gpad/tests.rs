@@ -53,10 +53,13 @@ fn equality_rows_are_eliminated_dense_and_sparse() {
             .unwrap();
         let mut g = Gpad::new(pr, tight()).unwrap();
         assert_eq!((g.eq.len(), g.rows.len()), (1, 1));
-        // x₀ = x_eq = (1, 2, 3) violates x₁ ≤ 0: no Slater candidate, though one exists.
-        assert_eq!(g.iteration_bound(1e-9), None);
+        // x₀ = x_eq = (1, 2, 3) violates x₁ ≤ 0: the phase-1 search finds a Slater point.
+        let bound = g
+            .iteration_bound(1e-9)
+            .expect("a Slater point from phase 1");
         let sol = g.solve();
         assert_eq!(sol.status, Status::Solved);
+        assert!(sol.iterations <= bound, "{} > {bound}", sol.iterations);
         close(&sol.x, &[0.0, 28.0 / 13.0, 42.0 / 13.0], 1e-8);
         close(&sol.y, &[-14.0 / 13.0, 14.0 / 13.0], 1e-8);
     }
@@ -427,4 +430,51 @@ fn one_row_certificate(sol: crate::Solution) -> (Vec<f64>, Vec<f64>) {
         "{y:?} {y_box:?}"
     );
     (y, y_box)
+}
+
+#[test]
+fn phase_one_finds_no_slater_point_where_there_is_none() {
+    // x₁ ≤ 0 and −x₁ ≤ 0: feasible only at x₁ = 0, with a ray of optimal duals (y₁ − y₂ = 1),
+    // so no bound holds; the shrunk searches cannot produce a point strictly inside both.
+    let pr = Problem::new(dense(2, 2, &eye(2)), Triangle::Full, vec![-1.0, 1.0])
+        .unwrap()
+        .with_constraints(
+            dense(2, 2, &[1.0, 0.0, -1.0, 0.0]),
+            None,
+            Some(vec![0.0, 0.0]),
+        )
+        .unwrap();
+    let mut g = Gpad::new(pr, tight()).unwrap();
+    assert_eq!(g.iteration_bound(1e-6), None);
+    let sol = g.solve();
+    assert_eq!(sol.status, Status::Solved);
+    close(&sol.x, &[0.0, -1.0], 1e-8);
+}
+
+#[test]
+fn phase_one_bound_holds_on_two_sided_rows_with_an_equality() {
+    // min ½‖x‖² − 4x₁ s.t. x₁ + x₂ + x₃ = 3, −0.5 ≤ x₁ − x₂ ≤ 0.5, 1.2 ≤ x₁ ≤ 1.6. Both
+    // candidates fail: x₀ = (1, 1, 1) has x₁ < 1.2, x_eq = (11, −1, −1)/3 has x₁ − x₂ = 4.
+    let pr = Problem::new(dense(3, 3, &eye(3)), Triangle::Full, vec![-4.0, 0.0, 0.0])
+        .unwrap()
+        .with_constraints(
+            dense(3, 3, &[1.0, 1.0, 1.0, 1.0, -1.0, 0.0, 1.0, 0.0, 0.0]),
+            Some(vec![3.0, -0.5, 1.2]),
+            Some(vec![3.0, 0.5, 1.6]),
+        )
+        .unwrap();
+    let mut g = Gpad::new(pr, form_settings(1e-8, 0)).unwrap();
+    assert_eq!((g.eq.len(), g.rows.len()), (1, 2));
+    let bound = g
+        .iteration_bound(1e-8)
+        .expect("(1.4, 0.95, 0.65) is a Slater point");
+    let sol = g.solve();
+    assert_eq!(sol.status, Status::Solved);
+    assert!(sol.iterations <= bound, "{} > {bound}", sol.iterations);
+    // The bound is computed once per data: an update drops it, the next call redoes it.
+    g.update_q(&[-5.0, 0.0, 0.0]).unwrap();
+    assert!(g.slater_norm.is_none());
+    let bound = g.iteration_bound(1e-8).expect("still a Slater point");
+    let sol = g.solve();
+    assert!(sol.iterations <= bound, "{} > {bound}", sol.iterations);
 }
