@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import functools
+
 import ferroqp
 import numpy as np
 import pytest
@@ -12,7 +14,8 @@ from conftest import (
     kkt_residuals,
     random_feasible_qp,
 )
-from ferroqp.bench.families import prediction_matrices
+from ferroqp.bench.families import GRAVITY, lip_walking, prediction_matrices
+from ferroqp.gait import ISMPC, plan_from_velocity
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -137,8 +140,10 @@ def test_iterations_within_bound_on_condensed_mpc_with_equalities(seed):
 
 
 @pytest.mark.xfail(
-    reason="issue 3 target not met: the shifted plan's duals are about half as far from the new "
-    "optimum as zero, which saves only a few of GPAD's ~20 iterations (1/k² rate in R)",
+    reason="issue 3 target not met (BENCHMARKS.md, GPAD warm starts): the saturated inputs sit "
+    "at the horizon's end, so the shifted plan puts their multipliers one stage off, and "
+    "restarted GPAD converges linearly here (~23 cold iterations), so a start even 15x closer "
+    "(the unshifted previous duals) saves only 20 %: cold 2291, x-warm 2145 iterations",
     strict=True,
 )
 def test_warm_start_halves_iterations_over_receding_horizon():
@@ -168,6 +173,108 @@ def test_warm_start_halves_iterations_over_receding_horizon():
         warm_total += res.iterations
         x = a @ x + b @ res.x[:nu] + 0.01 * rng.standard_normal(nx)
         shifted = np.concatenate([res.x[nu:], res.x[-nu:]])
+    assert 2 * warm_total <= cold_total, (warm_total, cold_total)
+
+
+def lip_walking_rows(fam, x, t):
+    """The condensed IS-MPC QP of ``fam`` at state ``x``, tick ``t``, in ferroqp's form:
+    (q, A, l, u) with one two-sided ZMP row per sample and axis, then the two stability
+    equalities."""
+    qp = fam.qp(x, t)
+    rows = qp.G.shape[0] // 2  # G = [C_zmp; −C_zmp], h = [upper; lower]
+    a = np.vstack([qp.G[:rows], qp.A])
+    lo = np.concatenate([-qp.h[rows:], qp.b])
+    hi = np.concatenate([qp.h[:rows], qp.b])
+    return qp.q, a, lo, hi
+
+
+def shifted_zmp_duals(y, rows):
+    """The previous plan's duals one sample on, as ferroqp.gait.ISMPC passes them: the ZMP
+    rows (two per sample) move up and the new last pair starts at zero; the stability rows'
+    duals are kept."""
+    out = y.copy()
+    out[: rows - 2] = y[2:rows]
+    out[rows - 2 : rows] = 0.0
+    return out
+
+
+@functools.cache
+def lip_walking_receding_horizon(horizon=16, steps=120):
+    """IS-MPC walking closed on the model for ``steps`` ticks: one GPAD Solver updated and
+    warm-started from its previous solution's shifted duals, against a cold solve of every QP.
+    Checks that both solve, agree, and stay within ``iteration_bound``; returns the
+    iteration totals (warm, cold)."""
+    fam = lip_walking(horizon, "zmp_velocity", 1 / horizon)
+    opts = {"eps_abs": 1e-6, "eps_rel": 0.0, "max_iter": 10**6}
+    x = fam.x0.copy()
+    q, a, lo, hi = lip_walking_rows(fam, x, 0)
+    rows = a.shape[0] - 2
+    warm = ferroqp.Solver(fam.P, q, a, lo, hi, method="gpad", **opts)
+    warm_total = cold_total = 0
+    prev = None
+    for t in range(steps):
+        q, a, lo, hi = lip_walking_rows(fam, x, t)
+        cold_solver = ferroqp.Solver(fam.P, q, a, lo, hi, method="gpad", **opts)
+        cold_bound = cold_solver.iteration_bound(1e-6)
+        cold = cold_solver.solve()
+        warm.update(q=q, l=lo, u=hi)
+        if prev is not None:
+            warm.warm_start(y=shifted_zmp_duals(prev.y, rows))
+        warm_bound = warm.iteration_bound(1e-6)
+        res = warm.solve()
+        assert res.status == cold.status == "solved", (t, res.status, cold.status)
+        # Both within eps of the optimum, and P ⪰ I: ‖x − x*‖ ≤ √(2·gap) + … ≲ 1.5e-3 each.
+        np.testing.assert_allclose(res.x, cold.x, atol=3e-3)
+        assert cold_bound is not None and cold.iterations <= cold_bound, (t, cold_bound)
+        assert warm_bound is not None and res.iterations <= warm_bound, (t, warm_bound)
+        cold_total += cold.iterations
+        warm_total += res.iterations
+        prev = res
+        x = fam.step(x, res.x)
+    return warm_total, cold_total
+
+
+def test_shifted_duals_cut_iterations_on_lip_walking_and_stay_within_bound():
+    """The IS-MPC loop's shifted duals save iterations over 120 ticks of walking, every
+    solve agrees with a cold one, and the phase-1 Slater point gives a bound on the ZMP
+    rows with the stability equalities that neither the cold nor the warm solve exceeds."""
+    warm_total, cold_total = lip_walking_receding_horizon()
+    assert warm_total < cold_total, (warm_total, cold_total)
+
+
+@pytest.mark.xfail(
+    reason="issue 3 target not met (BENCHMARKS.md, GPAD warm starts): GPAD with restarts "
+    "converges linearly on these QPs, so iterations fall with the log of the start's distance: "
+    "shifted duals 10-200x closer than zero save 20-35 % (N = 16: cold 21492, shifted 17061)",
+    strict=True,
+)
+def test_shifted_duals_halve_iterations_on_lip_walking():
+    warm_total, cold_total = lip_walking_receding_horizon()
+    assert 2 * warm_total <= cold_total, (warm_total, cold_total)
+
+
+def test_shifted_duals_halve_iterations_in_the_ismpc_gait_generator():
+    """The requirement on the loop an IS-MPC user runs: ferroqp.gait.ISMPC with GPAD at its
+    defaults (δ = 0.01 s, T_c = 1.6 s, periodic tail), 120 ticks of walking from rest, warm-
+    started by the generator from the previous solution's shifted duals, against the same
+    generator with warm starts off (every solve from zero duals) fed the same states."""
+    eta = np.sqrt(GRAVITY / 0.64)
+    steps = 120
+
+    def generator(**settings):
+        return ISMPC(plan_from_velocity(0.2, 0.0, 0.0, 6.0), eta, method="gpad", **settings)
+
+    warm, cold = generator(), generator(warm_start=False)
+    state = np.zeros((2, 3))
+    warm_total = cold_total = 0
+    for k in range(steps):
+        w, c = warm.solve(0.01 * k, state), cold.solve(0.01 * k, state)
+        assert w.status == c.status == "solved", (k, w.status, c.status)
+        # The ZMP plans agree to 0.5 mm (a twentieth of the foot margin); tolerance 1e-5.
+        np.testing.assert_allclose(w.zmp_plan, c.zmp_plan, atol=5e-4)
+        warm_total += w.iterations
+        cold_total += c.iterations
+        state = w.next_state
     assert 2 * warm_total <= cold_total, (warm_total, cold_total)
 
 

@@ -71,6 +71,8 @@ class MPCStep:
     status: str
     stability_violation: FloatArray
     """The stability constraint's slack per axis (m; zeros when the constraint is hard)."""
+    iterations: int
+    """Iterations of ``Solver.solve()``."""
 
 
 class ISMPC:
@@ -378,6 +380,7 @@ class ISMPC:
             update_time_us=update_us,
             status=str(res.status),
             stability_violation=x[self._n - 2 :].copy() if self.slack else np.zeros(2),
+            iterations=int(res.iterations),
         )
 
     def last_qp(self) -> Problem:
