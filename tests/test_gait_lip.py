@@ -170,6 +170,44 @@ def test_stability_slack_plans_from_states_the_hard_constraint_cannot_hold() -> 
     np.testing.assert_allclose(nominal.stability_violation, 0.0, atol=1e-4)
 
 
+def _feasible(mpc: ISMPC, t: float, state: np.ndarray) -> bool:
+    """Whether IS-MPC's QP at ``t`` from ``state`` is feasible, by Clarabel on that QP."""
+    mpc.solve(t, state)
+    qp = mpc.last_qp()
+    ref = qpsolvers.solve_problem(
+        qpsolvers.Problem(qp.P, qp.q, qp.G, qp.h, qp.A, qp.b), solver="clarabel"
+    )
+    return bool(ref.found)
+
+
+@pytest.mark.filterwarnings("ignore:Clarabel.rs terminated")
+@pytest.mark.parametrize("auto", [False, True])
+@pytest.mark.parametrize(
+    ("t", "kick"), [(0.5, (0.0, 0.3)), (2.33, (0.2, -0.4)), (3.61, (-0.3, 0.5))]
+)
+def test_reachable_fraction_is_the_edge_of_the_feasible_set(auto, t, kick) -> None:
+    # From the LIP's own state at t, a CoM velocity kick the supports cannot absorb: the
+    # QP is feasible just inside λ of the way and infeasible just beyond (exact test).
+    plan = plan_from_velocity(0.2, 0.0, 0.15, 8.0)
+    mpc = ISMPC(plan, ETA, auto_footsteps=auto)
+    x = np.zeros((2, 3))
+    for k in range(round(t / DT)):
+        x = mpc.solve(k * DT, x).next_state
+    target = x.copy()
+    target[:, 1] += kick
+    lam = mpc.reachable_fraction(t, x, target)
+    assert 0.0 < lam < 1.0
+    assert mpc.reachable_fraction(t, x, x + 0.9 * lam * (target - x)) == 1.0
+    assert _feasible(mpc, t, x + 0.995 * lam * (target - x))
+    assert not _feasible(mpc, t, x + 1.005 * lam * (target - x))
+    shrunk = mpc.reachable_fraction(t, x, target, shrink=0.1)
+    assert 0.0 < shrunk < lam
+    with pytest.raises(ValueError, match="shrink"):
+        mpc.reachable_fraction(t, x, target, shrink=1.0)
+    with pytest.raises(ValueError, match="target"):
+        mpc.reachable_fraction(t, x, target[:, :2])
+
+
 def test_zmp_weight_centres_the_planned_zmp() -> None:
     def offset(weight: float) -> float:
         mpc = ISMPC(plan_from_velocity(0.2, 0.0, 0.0, 6.0), ETA, zmp_weight=weight)

@@ -68,19 +68,32 @@ def test_acceptance(name):
         assert m["distance_m"] >= 3.0
         assert m["zmp_inside_fraction"] >= 0.95
     if name == "defaults":
-        # Issue 6's target; the centre-of-pressure task brings it from 0.038 to 0.019 m.
+        # Issue 6's target; measured 0.013 m (0.019 m from the generator's own state).
         assert m["zmp_tracking_rmse_m"] <= 0.02
     if name == "turning":
         assert m["distance_m"] >= 1.5  # the path curves: 0.2 m/s on a circle of radius 1 m
 
 
-def test_measured_state_replanning_walks_the_defaults():
-    # IS-MPC re-solved every tick from the measured CoM state (soft stability constraint,
-    # centred ZMP): the default course walks; pushes still make it fall (README).
-    m = walk(WalkConfig(seconds=20.0, state_feedback=1.0)).metrics
+def test_ismpc_is_resolved_from_the_measured_state():
+    # All of the measured state while walking; after a push, as much as the stability
+    # constraint can hold for a while (the rest goes to the tracker).
+    assert _run("defaults").metrics["measured_state_weight_mean"] == 1.0
+    pushed = _run("push20_fixed").log
+    held = np.array(pushed.held)
+    t = np.array(pushed.t)
+    assert np.all(held[t < 5.0] == 1.0)
+    assert 0.0 < held[(t >= 5.0) & (t < 6.0)].min() < 1.0
+    assert _run("preview").metrics["measured_state_weight_mean"] == 0.0
+
+
+def test_own_state_replanning_walks_the_defaults():
+    # The generator on its own LIP state, the measured robot closing the loop through the
+    # tracker alone.
+    m = walk(WalkConfig(seconds=20.0, state_feedback=0.0)).metrics
     assert not m["fell"]
     assert m["distance_m"] >= 3.0
     assert m["zmp_inside_fraction"] >= 0.95
+    assert m["measured_state_weight_mean"] == 0.0
 
 
 def test_footsteps_adapt_to_the_push():

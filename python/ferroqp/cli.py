@@ -135,16 +135,16 @@ def build_parser() -> argparse.ArgumentParser:
     walk.add_argument(
         "--qp-method",
         choices=("admm", "nnls", "gpad"),
-        default="admm",
-        help="ferroqp method for the gait QP (admm)",
+        default="nnls",
+        help="ferroqp method for the gait QP (nnls)",
     )
     walk.add_argument(
         "--state-feedback",
         type=float,
-        default=0.0,
+        default=None,
         metavar="W",
-        help="weight 0..1 of the measured CoM state in the state IS-MPC is re-solved from "
-        "(0: its own LIP state; 1: the measured state, which falls after pushes)",
+        help="weight 0..1 of the measured CoM state in the state the generator is re-solved "
+        "from each tick (default: 1 for ismpc, 0 for preview)",
     )
     walk.add_argument("--out", help="directory for the plots")
     walk.add_argument("--json", help="write the metrics as JSON here")

@@ -33,7 +33,7 @@ from .._solver import Solver
 from .._types import Problem
 from .footsteps import LEFT, FootstepPlan
 from .lip import zmp_velocity_model
-from .zmp import FootGeometry, region_centres, support_phase
+from .zmp import FootGeometry, SupportPhase, region_centres, support_phase
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -162,6 +162,7 @@ class ISMPC:
         self._prev_x: FloatArray | None = None
         self._prev_y: FloatArray | None = None
         self._prev_first_free = -1
+        self._region_cache: tuple[tuple[float, int], Any] | None = None
 
     # --- structure -------------------------------------------------------------------
 
@@ -270,6 +271,127 @@ class ISMPC:
         tau = (t - self.plan.starts[j]) / self.plan.duration(j)
         return j + 1 if tau >= self.plan.ss_fraction or j == len(self.plan) - 1 else j
 
+    def _regions(
+        self, times: FloatArray, first_free: int
+    ) -> tuple[SupportPhase, FloatArray, FloatArray, FloatArray, FloatArray]:
+        """The support regions of the ZMP samples at ``times[:C]``: phase, heading and side
+        unit vectors, and the centres as ``const + wfoot @ (free footstep positions)``.
+        Kept until the footsteps move, for :meth:`solve` after :meth:`reachable_fraction`."""
+        key = (float(times[0]), first_free)
+        if self._region_cache is not None and self._region_cache[0] == key:
+            return self._region_cache[1]
+        C, M, plan, foot = self.C, self.M, self.plan, self.foot
+        ph = support_phase(plan, times[:C])
+        # Region centre = Σ weights · footstep positions + offsets (R(θ)·[offset, 0]).
+        off = foot.offset * np.column_stack([np.cos(plan.poses[:, 2]), np.sin(plan.poses[:, 2])])
+        u = np.column_stack([np.cos(ph.theta), np.sin(ph.theta)])
+        v = np.column_stack([-np.sin(ph.theta), np.cos(ph.theta)])
+        const = (1 - ph.s)[:, None] * off[ph.a] + ph.s[:, None] * off[ph.b]
+        wfoot = np.zeros((C, M))  # weight of free footstep m in each region centre
+        for idx, wt in ((ph.a, 1 - ph.s), (ph.b, ph.s)):
+            m = idx - first_free
+            free = (m >= 0) & (m < M)
+            if M:
+                wfoot[np.flatnonzero(free), m[free]] += wt[free]
+            fixed = ~free
+            const[fixed] += wt[fixed, None] * plan.poses[idx[fixed], :2]
+        if M and np.any(wfoot[~self._foot_mask]):
+            raise RuntimeError(
+                "the footstep plan's timing changed after ISMPC was built: build a new ISMPC"
+            )
+        self._region_cache = (key, (ph, u, v, const, wfoot))
+        return ph, u, v, const, wfoot
+
+    def _step_frame(self, j: int) -> tuple[FloatArray, FloatArray]:
+        """Unit vectors of footstep ``j``'s kinematic box: along the previous foot's heading,
+        and sideways towards footstep ``j``'s side."""
+        th = self.plan.poses[j - 1, 2]
+        sign = 1.0 if self.plan.sides[j] == LEFT else -1.0
+        return np.array([math.cos(th), math.sin(th)]), sign * np.array(
+            [-math.sin(th), math.cos(th)]
+        )
+
+    def _times(self, t: float) -> FloatArray:
+        return t + self.delta * np.arange(1, max(self.P, self.C) + 1)
+
+    def _stability_rhs(self, x0: FloatArray, times: FloatArray) -> FloatArray:
+        """Right-hand side b (per axis) of the stability constraint Σ_i s_i z_i = b over the
+        ZMP samples z_1..z_C, from the state ``x0`` (shape (2, 3))."""
+        C, eta = self.C, self.eta
+        z0 = x0[:, 2]
+        rhs = x0[:, 0] + x0[:, 1] / eta - z0
+        if self.tail == "periodic":
+            rhs = rhs * (1 - math.exp(-C * eta * self.delta))
+        elif self.tail == "anticipative":
+            zref = region_centres(
+                self.plan, support_phase(self.plan, times[C - 1 : self.P]), self.foot
+            )
+            rhs = rhs - self.w[C : self.P] @ (np.diff(zref, axis=0) / self.delta)
+        # The z_0 term of the sum is constant: −w_0 z_0/δ moves to the right-hand side.
+        return rhs + self.w[0] * z0 / self.delta
+
+    def reachable_fraction(
+        self, t: float, base: npt.ArrayLike, target: npt.ArrayLike, shrink: float = 0.0
+    ) -> float:
+        """The largest ``λ ∈ [0, 1]`` for which the stability constraint at time ``t`` can be
+        met from the state ``base + λ (target − base)`` (shape (2, 3) each, as in
+        :meth:`solve`) with every ZMP sample in its support region (0 if ``base`` itself
+        cannot), i.e. for which the QP of :meth:`solve` is feasible.
+
+        The constraint reads ``Σ_i s_i z_i = b(state)`` with ``s_i > 0`` and ``z_i`` in a
+        rectangle ``R_i``; with automatic footsteps the rectangles move with the footsteps,
+        whose steps lie in their kinematic boxes. So it can be met iff ``b`` lies in a
+        zonogon (a Minkowski sum of rectangles), which is tested along its edge normals:
+        linear in λ, closed form, a few µs. ``shrink`` (0…1) scales the zonogon down about
+        its centre, keeping λ off the boundary where the QP is degenerate.
+
+        A closed-loop walk uses it to take as much of a measured state as IS-MPC can hold,
+        after a push say, instead of solving an infeasible QP.
+        """
+        if not 0.0 <= shrink < 1.0:
+            raise ValueError(f"shrink must lie in [0, 1), got {shrink}")
+        base, target = (np.asarray(a, dtype=float) for a in (base, target))
+        for name, a in (("base", base), ("target", target)):
+            if a.shape != (2, 3) or not np.all(np.isfinite(a)):
+                raise ValueError(f"{name} must be a finite array of shape (2, 3), got {a.shape}")
+        times = self._times(t)
+        first_free = self.landed(t) + 1 if self.auto else len(self.plan)
+        ph, u, v, const, wfoot = self._regions(times, first_free)
+        s = self._stab_row
+        # Σ s_i z_i ranges over centre + Σ_i s_i R_i (+ with free footsteps, Σ_k V_k K_k: the
+        # step displacements f_k − f_{k−1} in their kinematic boxes K_k, weighted by the
+        # stability weight V_k of every region centre that footstep k and later ones move).
+        # Every generator lies along some heading's axes, so those axes are the edge normals.
+        headings = [ph.theta]
+        centre = s @ const
+        steps = []  # (weight, unit vector, half-width) of each step generator
+        free = min(self.M, len(self.plan) - first_free)
+        if free > 0:
+            lim = self.plan.limits
+            weight = np.cumsum((s @ wfoot[:, :free])[::-1])[::-1]  # V_k = Σ_{m≥k} W_m
+            centre = centre + weight[0] * self.plan.poses[first_free - 1, :2]
+            headings.append(self.plan.poses[first_free - 1 : first_free - 1 + free, 2])
+            for k in range(free):
+                along, across = self._step_frame(first_free + k)
+                for d, (lo, hi) in ((along, lim.length), (across, lim.width)):
+                    centre = centre + weight[k] * (lo + hi) / 2 * d
+                    steps.append(weight[k] * (hi - lo) / 2 * d)
+        angles = np.unique(np.round(np.concatenate(headings) % (np.pi / 2), 9))
+        angles = np.concatenate([angles, angles + np.pi / 2])
+        normals = np.column_stack([np.cos(angles), np.sin(angles)])
+        reach = (np.abs(normals @ u.T) * self.half[0] + np.abs(normals @ v.T) * self.half[1]) @ s
+        if steps:
+            reach = reach + np.abs(normals @ np.array(steps).T).sum(axis=1)
+        reach = reach * (1.0 - shrink)
+        b0 = self._stability_rhs(base, times)
+        a = normals @ (b0 - centre)
+        e = normals @ (self._stability_rhs(target, times) - b0)
+        if np.any(np.abs(a) > reach):
+            return 0.0
+        moving = np.abs(e) > 0
+        bounds = (reach[moving] - np.sign(e[moving]) * a[moving]) / np.abs(e[moving])
+        return float(np.clip(np.min(bounds, initial=1.0), 0.0, 1.0))
+
     def solve(
         self, t: float, state: npt.ArrayLike, footstep_offset: npt.ArrayLike | None = None
     ) -> MPCStep:
@@ -289,25 +411,8 @@ class ISMPC:
         first_free = self.landed(t) + 1 if self.auto else len(plan)
         if self.auto and 0 <= self._prev_first_free < min(first_free, len(plan)):
             self._reanchor(range(self._prev_first_free, min(first_free, len(plan))))
-        times = t + self.delta * np.arange(1, max(self.P, C) + 1)
-        ph = support_phase(plan, times[:C])
-        # Region centre = Σ weights · footstep positions + offsets (R(θ)·[offset, 0]).
-        off = foot.offset * np.column_stack([np.cos(plan.poses[:, 2]), np.sin(plan.poses[:, 2])])
-        u = np.column_stack([np.cos(ph.theta), np.sin(ph.theta)])
-        v = np.column_stack([-np.sin(ph.theta), np.cos(ph.theta)])
-        const = (1 - ph.s)[:, None] * off[ph.a] + ph.s[:, None] * off[ph.b]
-        wfoot = np.zeros((C, M))  # weight of free footstep m in each region centre
-        for idx, wt in ((ph.a, 1 - ph.s), (ph.b, ph.s)):
-            m = idx - first_free
-            free = (m >= 0) & (m < M)
-            if M:
-                wfoot[np.flatnonzero(free), m[free]] += wt[free]
-            fixed = ~free
-            const[fixed] += wt[fixed, None] * plan.poses[idx[fixed], :2]
-        if M and np.any(wfoot[~self._foot_mask]):
-            raise RuntimeError(
-                "the footstep plan's timing changed after ISMPC was built: build a new ISMPC"
-            )
+        times = self._times(t)
+        ph, u, v, const, wfoot = self._regions(times, first_free)
         # Values are filled into a dense scratch matrix and read off at the fixed pattern.
         Ad = np.zeros((self._ncon, self._n))
         ii = np.arange(C)
@@ -323,21 +428,13 @@ class ISMPC:
             lo[r], hi[r] = c0 - self.half[k], c0 + self.half[k]
         # Stability constraint, one equality per axis.
         eta = self.eta
-        xu = x0[:, 0] + x0[:, 1] / eta
         z0 = x0[:, 2]
-        rhs = xu - z0
-        if self.tail == "periodic":
-            rhs = rhs * (1 - math.exp(-C * eta * self.delta))
-        elif self.tail == "anticipative":
-            zref = region_centres(plan, support_phase(plan, times[C - 1 : self.P]), foot)
-            zdot = np.diff(zref, axis=0) / self.delta
-            rhs = rhs - self.w[C : self.P] @ zdot
+        rhs = self._stability_rhs(x0, times)
         for ax in range(2):
             Ad[self._stab + ax, ax * C : ax * C + C] = self._stab_row
             if self.slack:
                 Ad[self._stab + ax, self._n - 2 + ax] = -1.0
-            # The z_0 term of the sum is constant: −w_0 z_0/δ moves to the right-hand side.
-            lo[self._stab + ax] = hi[self._stab + ax] = rhs[ax] + self.w[0] * z0[ax] / self.delta
+            lo[self._stab + ax] = hi[self._stab + ax] = rhs[ax]
         q = np.zeros(self._n)
         q[0], q[C] = -2.0 * z0[0] / self.delta**2, -2.0 * z0[1] / self.delta**2
         if self.zmp_weight:
@@ -367,6 +464,8 @@ class ISMPC:
         self._prev_y = res.y.copy() if solved else None
         for m in range(min(M, len(plan) - first_free)):
             plan.poses[first_free + m, :2] = x[2 * C + m], x[2 * C + M + m]
+        if M:
+            self._region_cache = None
         zdot0 = np.array([(x[0] - z0[0]) / self.delta, (x[C] - z0[1]) / self.delta])
         nxt = np.array([self.A_lip @ x0[ax] + self.B_lip * zdot0[ax] for ax in range(2)])
         return MPCStep(
@@ -423,12 +522,7 @@ class ISMPC:
                 continue
             q[2 * C + m] = -2 * self.beta * (self.candidates[j, 0] + offset[0])
             q[2 * C + M + m] = -2 * self.beta * (self.candidates[j, 1] + offset[1])
-            th = plan.poses[j - 1, 2]
-            sign = 1.0 if plan.sides[j] == LEFT else -1.0
-            dirs = (
-                np.array([math.cos(th), math.sin(th)]),
-                sign * np.array([-math.sin(th), math.cos(th)]),
-            )
+            dirs = self._step_frame(j)
             for r, d, (bl, bh) in zip(rows, dirs, (lim.length, lim.width)):
                 Ad[r, 2 * C + m], Ad[r, 2 * C + M + m] = d[0], d[1]
                 shift = 0.0

@@ -28,9 +28,9 @@ JSON_KEYS = (
 def summary(metrics: dict) -> str:
     """Human-readable metrics, one per line."""
     lines = []
-    for k in JSON_KEYS:
+    for k in (*JSON_KEYS, "measured_state_weight_mean"):
         v = metrics[k]
-        lines.append(f"  {k:<22} {v}" if isinstance(v, bool) else f"  {k:<22} {v:.4g}")
+        lines.append(f"  {k:<26} {v}" if isinstance(v, bool) else f"  {k:<26} {v:.4g}")
     return "\n".join(lines)
 
 

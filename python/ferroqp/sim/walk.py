@@ -1,12 +1,11 @@
 """Closed-loop walking of the MuJoCo G1: gait generator → whole-body tracker → servos.
 
-Every control tick (``δ`` = 10 ms) the gait generator (IS-MPC or preview control) is
-re-solved from its own LIP state, blended with the measured CoM state by
-``WalkConfig.state_feedback`` (0 by default: the measured-state variant falls after pushes,
-see the README). The measured robot closes the loop through the tracker: the
-inverse-dynamics QP (:mod:`.dynamics`) feeds back the CoM, torso and foot errors on the
-measured state and pulls the centre of pressure to IS-MPC's planned ZMP, and with automatic
-footsteps the measured capture-point error offsets the candidate footsteps. The physics steps
+Every control tick (``δ`` = 10 ms) IS-MPC is re-solved from the measured CoM state, as much
+of it as its stability constraint can hold (after a push, part of it; the rest stays a CoM
+error for the tracker and, with automatic footsteps, moves the footsteps); preview control
+runs on its own cart-table state (``WalkConfig.state_feedback``). The tracker, the
+inverse-dynamics QP (:mod:`.dynamics`), feeds back the CoM, torso and foot errors on the
+measured robot and pulls the centre of pressure to IS-MPC's planned ZMP. The physics steps
 at the model's timestep in between.
 """
 
@@ -69,11 +68,10 @@ STEP_RESOLUTION = 0.003
 the measured capture point jitters by millimetres from tick to tick, and each change of the
 footstep candidates costs the warm-started gait QP extra iterations (half its median time)."""
 
-STABILITY_SLACK = 1e6
-"""Weight of the soft stability constraint when the generator is re-solved from the measured
-state: a real robot's state does not follow the LIP exactly, and with the hard constraint
-IS-MPC is infeasible from most measured states (the plan it follows keeps the ZMP on the
-support boundary, so millimetres of error leave its feasible set)."""
+REACH_SHRINK = 0.1
+"""How far (fraction) inside IS-MPC's feasible set the measured state is kept
+(:meth:`ISMPC.reachable_fraction`): on the set's boundary the QP is degenerate (the plan pins
+the ZMP to the support edges), and ADMM needs milliseconds instead of 0.2 ms."""
 
 CENTRING_WEIGHT = 1000.0
 """IS-MPC's ``zmp_weight`` when it is re-solved from the measured state: the paper's cost
@@ -102,11 +100,15 @@ class WalkConfig:
     ``"kinematic"``: the pseudoinverse scheme of seed 000 on a kinematic copy (:mod:`.wbc`),
     which falls after about 3.4 s (the servo lag and the swing leg's momentum, see
     :mod:`.dynamics`)."""
-    state_feedback: float = 0.0
+    state_feedback: float | None = None
     """Weight of the measured CoM state against the generator's own prediction (0…1) in the
-    state the generator is re-solved from each tick. With the dynamic tracker the measured
-    state also enters through the tracker's feedback on the CoM error."""
-    qp_method: str = "admm"
+    state the generator is re-solved from each tick; None: 1 for IS-MPC (of the measured
+    state, as much as its stability constraint can hold, see :class:`_Generator`) and 0 for
+    preview control (Kajita's controller runs on its own cart-table state; from the measured
+    state it falls within 0.2 s)."""
+    qp_method: str = "nnls"
+    """ferroqp method for the gait QP: NNLS, whose warm-started active set takes 150–180 µs
+    median per tick from the measured state against ADMM's 180–380 µs (benches/walk_runs.py)."""
     step_feedback: float = 1.0
     """With ``auto_footsteps``: gain from the measured capture-point error (measured minus
     planned DCM, beyond a 1 cm dead band) to the offset of the candidate footsteps, so the
@@ -119,6 +121,8 @@ class WalkConfig:
             raise ValueError(f"tracker must be one of {TRACKERS}, got {self.tracker!r}")
         if not self.seconds > 0:
             raise ValueError(f"seconds must be positive, got {self.seconds}")
+        if self.state_feedback is None:
+            self.state_feedback = 1.0 if self.method == "ismpc" else 0.0
         if not 0.0 <= self.state_feedback <= 1.0:
             raise ValueError(f"state_feedback must lie in [0, 1], got {self.state_feedback}")
 
@@ -135,6 +139,8 @@ class WalkLog:
     region: list[FloatArray] = field(default_factory=list)
     inside: list[bool] = field(default_factory=list)
     solve_us: list[float] = field(default_factory=list)
+    held: list[float] = field(default_factory=list)
+    """Weight of the measured CoM state in the state the generator was solved from."""
     frames: list[np.ndarray] = field(default_factory=list)
 
 
@@ -196,8 +202,14 @@ def _targets(
 
 
 class _Generator:
-    """The CoM/ZMP generator (IS-MPC or preview control) with its own state, re-solved each
-    tick from that state blended with the measured CoM (``state_feedback``)."""
+    """The CoM/ZMP generator (IS-MPC or preview control), re-solved each tick from its own
+    prediction moved towards the measured CoM state (by ``state_feedback``).
+
+    IS-MPC takes as much of that move as its stability constraint can hold
+    (:meth:`ISMPC.reachable_fraction`): all of it while walking, part of it after a push.
+    What it cannot hold stays a CoM error for the tracker's feedback and, with automatic
+    footsteps, offsets the candidate footsteps. If a solve fails all the same, the tick is
+    re-solved from the prediction."""
 
     def __init__(self, cfg: WalkConfig, plan: FootstepPlan, com0: FloatArray) -> None:
         self.cfg = cfg
@@ -213,7 +225,6 @@ class _Generator:
                 tail=cfg.tail,
                 auto_footsteps=cfg.auto_footsteps,
                 margin=SOLE_MARGIN,
-                stability_slack=STABILITY_SLACK if cfg.state_feedback > 0 else None,
                 zmp_weight=CENTRING_WEIGHT if cfg.state_feedback > 0 else 0.0,
                 method=cfg.qp_method,
             )
@@ -223,6 +234,7 @@ class _Generator:
         self.own = np.column_stack([com0[:2], np.zeros(2)])  # [[c, ċ]_x, [c, ċ]_y]
         self.zmp = com0[:2].copy()  # IS-MPC's ZMP: an input integrator, the generator's own
         self.offset = np.zeros(2)  # footstep offset in use (see STEP_RESOLUTION)
+        self.held = 0.0  # weight of the measured state in the latest tick's state
 
     def step(self, t: float, measured: FloatArray) -> tuple[FloatArray, FloatArray, float]:
         """Advance one tick. Returns the CoM state tracked now (position, velocity and
@@ -230,7 +242,13 @@ class _Generator:
         and the solve time in µs; ``self.zmp_plan`` is the ZMP planned for this tick."""
         fb = self.cfg.state_feedback
         if self.mpc is not None:
-            state = self.own + fb * (measured - self.own)
+            held = 0.0
+            if fb > 0:
+                own = np.column_stack([self.own, self.zmp])
+                target = np.column_stack([self.own + fb * (measured - self.own), self.zmp])
+                held = fb * self.mpc.reachable_fraction(t, own, target, REACH_SHRINK)
+            state = self.own + held * (measured - self.own)
+            self.held = held
             offset = None
             if self.cfg.auto_footsteps and self.cfg.step_feedback > 0:
                 err = (measured[:, 0] - state[:, 0]) + (measured[:, 1] - state[:, 1]) / self.eta
@@ -242,9 +260,9 @@ class _Generator:
             res = self.mpc.solve(t, np.column_stack([state, self.zmp]), offset)
             solve_us = res.solve_time_us
             if res.status != "solved" and fb > 0:
-                # The measured state left the region the stability constraint can hold:
-                # keep walking on the generator's own state.
-                state = self.own
+                # Failed all the same (at the edge of the feasible set, numerically): walk on
+                # from the prediction.
+                state, self.held = self.own, 0.0
                 res = self.mpc.solve(t, np.column_stack([state, self.zmp]), offset)
                 solve_us += res.solve_time_us
             self.zmp_plan = self.zmp.copy()
@@ -359,6 +377,7 @@ def walk(cfg: WalkConfig, *, progress: bool = False, render: bool = False) -> Wa
             log.region.append(region_centres(plan, support_phase(plan, [t]), foot)[0])
             log.inside.append(zmp is not None and zmp_inside(plan, foot, t, zmp))
             log.solve_us.append(solve_us)
+            log.held.append(gen.held)
         if renderer is not None and k % 4 == 0:
             renderer.update_scene(d, camera=camera)
             log.frames.append(renderer.render())
@@ -398,6 +417,7 @@ def _metrics(log: WalkLog, fell: bool, wall: float, ticks: int, cfg: WalkConfig)
         "mpc_solve_us_median": float(np.median(solve)),
         "mpc_solve_us_p99": float(np.percentile(solve, 99)),
         "real_time_factor": ticks * cfg.delta / wall if wall > 0 else 0.0,
+        "measured_state_weight_mean": float(np.mean(log.held)) if log.held else 0.0,
     }
 
 
