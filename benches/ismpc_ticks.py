@@ -8,6 +8,7 @@ tick, so this includes a numeric refactorization), and of the whole tick (adding
 generator's Python work, building the vectors).
 
     .venv/bin/python benches/ismpc_ticks.py [--seconds 11] [--methods admm,nnls,gpad]
+        [--zmp-weight 1000]
 """
 
 from __future__ import annotations
@@ -19,10 +20,10 @@ import numpy as np
 from ferroqp.gait import ISMPC, eta_of, plan_from_velocity
 
 
-def run(method: str, auto: bool, seconds: float) -> dict[str, float]:
+def run(method: str, auto: bool, seconds: float, zmp_weight: float) -> dict[str, float]:
     """One closed-loop walk; solve and whole-tick times in µs, and the QP size."""
     plan = plan_from_velocity(0.2, 0.0, 0.0, seconds + 4.0)
-    mpc = ISMPC(plan, eta_of(0.64), auto_footsteps=auto, method=method)
+    mpc = ISMPC(plan, eta_of(0.64), auto_footsteps=auto, method=method, zmp_weight=zmp_weight)
     x = np.zeros((2, 3))
     solve, update, tick, failed = [], [], [], 0
     for k in range(round(seconds / mpc.delta)):
@@ -51,6 +52,12 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seconds", type=float, default=11.0)
     ap.add_argument("--methods", default="admm,nnls,gpad")
+    ap.add_argument(
+        "--zmp-weight",
+        type=float,
+        default=1000.0,
+        help="IS-MPC's zmp_weight; 1000 is the walk's (CENTRING_WEIGHT in ferroqp.sim.walk)",
+    )
     args = ap.parse_args()
     print(
         "| QP | method | n | rows | solve median µs | solve p99 µs | update median µs "
@@ -59,7 +66,7 @@ def main() -> None:
     print("|---|---|---|---|---|---|---|---|---|---|")
     for auto in (False, True):
         for method in args.methods.split(","):
-            r = run(method, auto, args.seconds)
+            r = run(method, auto, args.seconds, args.zmp_weight)
             name = "footsteps as variables" if auto else "fixed footsteps"
             print(
                 f"| {name} | {method} | {r['n']} | {r['rows']} | {r['median']:.0f} | "

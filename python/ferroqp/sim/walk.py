@@ -274,6 +274,7 @@ class _Generator:
         times = t + self.cfg.delta * np.arange(pv.N)
         ref = region_centres(self.plan, support_phase(self.plan, times), FootGeometry())
         pv.state[:, :2] += fb * (measured - pv.state[:, :2])
+        self.held = fb
         now = pv.state[:, :3].copy()
         self.zmp_plan = pv.zmp()
         t0 = time.perf_counter()
