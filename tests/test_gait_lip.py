@@ -208,6 +208,23 @@ def test_reachable_fraction_is_the_edge_of_the_feasible_set(auto, t, kick) -> No
         mpc.reachable_fraction(t, x, target[:, :2])
 
 
+def test_failed_tick_keeps_the_last_plan_shifted_to_now() -> None:
+    # After an infeasible tick the plan is the last solution shifted to now, however often
+    # that tick is re-solved (it was shifted once more by each failed attempt).
+    mpc = ISMPC(plan_from_velocity(0.2, 0.0, 0.0, 4.0), ETA)
+    x = np.zeros((2, 3))
+    for k in range(50):
+        last = mpc.solve(k * DT, x)
+        x = last.next_state
+    bad = np.array([[0.0, 0.0, 0.0], [-0.04, -0.1, 0.0]])
+    shifted = np.vstack([last.zmp_plan[1:], last.zmp_plan[-1:]])
+    for _ in range(2):
+        step = mpc.solve(50 * DT, bad)
+        assert step.status != "solved"
+        np.testing.assert_array_equal(step.zmp_plan, shifted)
+    assert mpc.solve(50 * DT, x).status == "solved"
+
+
 def test_zmp_weight_centres_the_planned_zmp() -> None:
     def offset(weight: float) -> float:
         mpc = ISMPC(plan_from_velocity(0.2, 0.0, 0.0, 6.0), ETA, zmp_weight=weight)

@@ -162,6 +162,7 @@ class ISMPC:
         self._prev_x: FloatArray | None = None
         self._prev_y: FloatArray | None = None
         self._prev_first_free = -1
+        self._prev_t = 0.0
         self._region_cache: tuple[tuple[float, int], Any] | None = None
 
     # --- structure -------------------------------------------------------------------
@@ -452,16 +453,17 @@ class ISMPC:
             self._solver.update(q=q, l=lo, u=hi)
         update_us = (time.perf_counter() - t0) * 1e6
         self._bounds = (q, lo, hi)
-        guess = self._warm_start(first_free, z0)
+        guess = self._warm_start(t, first_free, z0)
         t0 = time.perf_counter()
         res = self._solver.solve()
         solve_us = (time.perf_counter() - t0) * 1e6
         solved = str(res.status) == "solved" and bool(np.all(np.isfinite(res.x)))
-        # Infeasible (the measured state left the region from which the stability constraint
-        # can be met) or unsolved: keep the previous plan, shifted by a tick.
+        # Infeasible (the state left the region from which the stability constraint can be
+        # met) or unsolved: keep the last plan, shifted to now.
         x = res.x if solved else guess
-        self._prev_x, self._prev_first_free = x.copy(), first_free
-        self._prev_y = res.y.copy() if solved else None
+        if solved:  # a failed tick leaves the last solution to shift from (a re-solve, say)
+            self._prev_x, self._prev_y = x.copy(), res.y.copy()
+            self._prev_first_free, self._prev_t = first_free, t
         for m in range(min(M, len(plan) - first_free)):
             plan.poses[first_free + m, :2] = x[2 * C + m], x[2 * C + M + m]
         if M:
@@ -532,24 +534,26 @@ class ISMPC:
                     shift = d @ plan.poses[j - 1, :2]
                 lo[r], hi[r] = bl + shift, bh + shift
 
-    def _warm_start(self, first_free: int, z0: FloatArray) -> FloatArray:
-        """Start from the previous solution shifted by one sample, primal and (when the last
-        solve succeeded) dual: the duals carry the active set over, which halves the ADMM
+    def _warm_start(self, t: float, first_free: int, z0: FloatArray) -> FloatArray:
+        """Start from the last solution shifted by the samples elapsed since (one per tick),
+        primal and dual: the duals carry the active set over, which halves the ADMM
         iterations against a primal-only warm start."""
         C, px, py = self.C, self._prev_x, self._prev_y
         slack = np.zeros(2 if self.slack else 0)
         steps = self._footstep_guess(first_free)
+        k = int(np.clip(round((t - self._prev_t) / self.delta), 0, C - 1))
         if px is None:
             x = np.concatenate([np.full(C, z0[0]), np.full(C, z0[1]), steps, slack])
         else:
+            zx, zy = px[k:C], px[C + k : 2 * C]
             x = np.concatenate(
-                [px[1:C], px[C - 1 : C], px[C + 1 : 2 * C], px[2 * C - 1 : 2 * C], steps, slack]
+                [zx, np.full(k, px[C - 1]), zy, np.full(k, px[2 * C - 1]), steps, slack]
             )
         if py is None:
             self._solver.warm_start(x=x)
             return x
         y = np.zeros(self._ncon)
-        y[: 2 * C - 2] = py[2 : 2 * C]  # ZMP rows, two per sample; the new last pair starts at 0
+        y[: 2 * (C - k)] = py[2 * k : 2 * C]  # ZMP rows, two per sample; new ones start at 0
         y[self._stab : self._stab + 2] = py[self._stab : self._stab + 2]
         if self.M:
             # Kinematic rows, two per free footstep, move up as footsteps land.
