@@ -14,9 +14,8 @@ import argparse
 import time
 
 import ferroqp
-import qpsolvers
 from ferroqp._convert import from_qpsolvers_form
-from mpc_families import standard_families
+from gpad_mpc import daqp_sequences
 
 EPS = 1e-6
 
@@ -31,38 +30,31 @@ def main() -> None:
         "| family | n | QPs | bound found | max observed | min bound | max bound | bound call ms |"
     )
     print("|---|---|---|---|---|---|---|---|")
-    for name, members in standard_families().items():
-        if args.families and name not in args.families:
-            continue
-        for fam in members:
-
-            def solve(qp):
-                return qpsolvers.solve_qp(*qp.problem().unpack(), solver="daqp")
-
-            qps = fam.sequence(args.steps, solve)[:: args.every]
-            bounds, observed, ms = [], [], []
-            for qp in qps:
-                c = from_qpsolvers_form(*qp.problem().unpack()[:8])
-                s = ferroqp.Solver(
-                    c.P, c.q, c.A, c.l, c.u, c.lb, c.ub, method="gpad", eps_abs=EPS,
-                    eps_rel=0.0, max_iter=10**7, warm_start=False,
-                )  # fmt: skip
-                t = time.perf_counter()
-                b = s.iteration_bound(EPS)
-                ms.append(1e3 * (time.perf_counter() - t))
-                res = s.solve()
-                if b is not None and res.iterations > b:
-                    raise AssertionError(f"{name} n={fam.n}: {res.iterations} > bound {b}")
-                bounds.append(b)
-                observed.append(res.iterations)
-            found = [b for b in bounds if b is not None]
-            lo = f"{min(found):.2g}" if found else "—"
-            hi = f"{max(found):.2g}" if found else "—"
-            print(
-                f"| {name} | {fam.n} | {len(qps)} | {len(found)} | {max(observed)} | {lo} | {hi}"
-                f" | {min(ms):.1f}–{max(ms):.1f} |",
-                flush=True,
-            )
+    for name, fam, seq in daqp_sequences(args.families, args.steps):
+        qps = seq[:: args.every]
+        bounds, observed, ms = [], [], []
+        for qp in qps:
+            c = from_qpsolvers_form(*qp.problem().unpack()[:8])
+            s = ferroqp.Solver(
+                c.P, c.q, c.A, c.l, c.u, c.lb, c.ub, method="gpad", eps_abs=EPS,
+                eps_rel=0.0, max_iter=10**7, warm_start=False,
+            )  # fmt: skip
+            t = time.perf_counter()
+            b = s.iteration_bound(EPS)
+            ms.append(1e3 * (time.perf_counter() - t))
+            res = s.solve()
+            if b is not None and res.iterations > b:
+                raise AssertionError(f"{name} n={fam.n}: {res.iterations} > bound {b}")
+            bounds.append(b)
+            observed.append(res.iterations)
+        found = [b for b in bounds if b is not None]
+        lo = f"{min(found):.2g}" if found else "—"
+        hi = f"{max(found):.2g}" if found else "—"
+        print(
+            f"| {name} | {fam.n} | {len(qps)} | {len(found)} | {max(observed)} | {lo} | {hi}"
+            f" | {min(ms):.1f}–{max(ms):.1f} |",
+            flush=True,
+        )
 
 
 if __name__ == "__main__":

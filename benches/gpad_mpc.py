@@ -106,6 +106,20 @@ def gpad_warm(qps, fam=None, **settings):
     return statistics.median(times), statistics.median(iters)
 
 
+def daqp_sequences(families, steps: int):
+    """(family name, family, its receding-horizon QP sequence planned by DAQP) for every
+    family of ``families`` (None: all)."""
+    for name, members in standard_families().items():
+        if families and name not in families:
+            continue
+        for fam in members:
+
+            def solve(qp):
+                return qpsolvers.solve_qp(*qp.problem().unpack(), solver="daqp")
+
+            yield name, fam, fam.sequence(steps, solve)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--steps", type=int, default=30)
@@ -118,34 +132,26 @@ def main() -> None:
         + " | form 1/2/3 warm | no precond warm |"
     )
     print("|" + "---|" * (len(PEERS) + 9))
-    for name, members in standard_families().items():
-        if args.families and name not in args.families:
-            continue
-        for fam in members:
-
-            def solve(qp):
-                return qpsolvers.solve_qp(*qp.problem().unpack(), solver="daqp")
-
-            qps = fam.sequence(args.steps, solve)
-            m = 0 if qps[0].G is None else qps[0].G.shape[0]
-            m += 0 if qps[0].A is None else qps[0].A.shape[0]
-            t = {s: cold(qps, s, o) for s, o in PEERS.items()}
-            tw, it = gpad_warm(qps)
-            shifted = "— | —"
-            if step_rows(fam, qps[0]) is not None:
-                ts, its = gpad_warm(qps, fam)
-                shifted = f"{1e6 * ts:.0f} ({its:.0f}) | {t['osqp'] / ts:.1f}"
-            forms = [gpad_warm(qps, gpad_form=k)[0] for k in (1, 2, 3)]
-            nop = gpad_warm(qps, gpad_precondition=False)[0]
-            us = lambda v: f"{1e6 * v:.0f}"
-            print(
-                f"| {name} | {fam.n} | {m} | "
-                + " | ".join(us(t[s]) for s in PEERS)
-                + f" | {us(tw)} ({it:.0f}) | {t['osqp'] / tw:.1f} | {shifted} | "
-                + "/".join(us(v) for v in forms)
-                + f" | {us(nop)} |",
-                flush=True,
-            )
+    for name, fam, qps in daqp_sequences(args.families, args.steps):
+        m = 0 if qps[0].G is None else qps[0].G.shape[0]
+        m += 0 if qps[0].A is None else qps[0].A.shape[0]
+        t = {s: cold(qps, s, o) for s, o in PEERS.items()}
+        tw, it = gpad_warm(qps)
+        shifted = "— | —"
+        if step_rows(fam, qps[0]) is not None:
+            ts, its = gpad_warm(qps, fam)
+            shifted = f"{1e6 * ts:.0f} ({its:.0f}) | {t['osqp'] / ts:.1f}"
+        forms = [gpad_warm(qps, gpad_form=k)[0] for k in (1, 2, 3)]
+        nop = gpad_warm(qps, gpad_precondition=False)[0]
+        us = lambda v: f"{1e6 * v:.0f}"
+        print(
+            f"| {name} | {fam.n} | {m} | "
+            + " | ".join(us(t[s]) for s in PEERS)
+            + f" | {us(tw)} ({it:.0f}) | {t['osqp'] / tw:.1f} | {shifted} | "
+            + "/".join(us(v) for v in forms)
+            + f" | {us(nop)} |",
+            flush=True,
+        )
 
 
 if __name__ == "__main__":

@@ -568,14 +568,7 @@ impl Gpad {
                 self.hi[k] = hi[k] - gamma;
             }
             self.work.y.fill(0.0);
-            let (y, mut r) = (
-                std::mem::take(&mut self.work.y),
-                std::mem::take(&mut self.work.ry),
-            );
-            self.residual_map(&y, &mut r);
-            self.work.y = y;
-            self.work.ry = r;
-            self.reset_momentum();
+            self.start_from_y();
             let mut seg = 0usize;
             let mut chk = self.check(&self.work.y, &self.work.ry);
             let mut improved = 0usize;
@@ -803,6 +796,18 @@ impl Gpad {
         std::mem::swap(&mut w.ry, &mut w.rn);
     }
 
+    /// Starts an iteration at the current dual point: its residual, no momentum.
+    fn start_from_y(&mut self) {
+        let (y, mut r) = (
+            std::mem::take(&mut self.work.y),
+            std::mem::take(&mut self.work.ry),
+        );
+        self.residual_map(&y, &mut r);
+        self.work.y = y;
+        self.work.ry = r;
+        self.reset_momentum();
+    }
+
     /// Drops the momentum: the next step is a plain projected gradient step.
     fn reset_momentum(&mut self) {
         let w = &mut self.work;
@@ -949,14 +954,7 @@ impl QpMethod for Gpad {
         }
         let window = self.restart_window();
         let s = self.settings.clone();
-        let (y, mut r) = (
-            std::mem::take(&mut self.work.y),
-            std::mem::take(&mut self.work.ry),
-        );
-        self.residual_map(&y, &mut r);
-        self.work.y = y;
-        self.work.ry = r;
-        self.reset_momentum();
+        self.start_from_y();
         self.work.yc.copy_from_slice(&self.work.y);
         let mut chk = self.check(&self.work.y, &self.work.ry);
         let mut status = Status::MaxIterations;
