@@ -84,6 +84,23 @@ class G1:
             moment += fz * con.pos[:2]
         return moment / total if total > 1.0 else None
 
+    def foot_contact(self, side: str) -> tuple[float, FloatArray] | None:
+        """Normal force (N) and centre of pressure (world) of foot ``side`` on the floor, or
+        None when it carries less than 1 N."""
+        force = np.zeros(6)
+        total, moment = 0.0, np.zeros(3)
+        b = self.feet[side]
+        for i in range(self.data.ncon):
+            con = self.data.contact[i]
+            other = con.geom2 if con.geom1 == self.floor else con.geom1
+            if self.floor not in (con.geom1, con.geom2) or self.model.geom_bodyid[other] != b:
+                continue
+            mujoco.mj_contactForce(self.model, self.data, i, force)
+            fz = abs(float((con.frame.reshape(3, 3).T @ force[:3])[2]))
+            total += fz
+            moment += fz * con.pos
+        return (total, moment / total) if total > 1.0 else None
+
     def tilt(self) -> float:
         """Angle (rad) between the torso's z axis and the vertical."""
         zaxis = self.data.xmat[self.torso].reshape(3, 3)[:, 2]

@@ -7,6 +7,11 @@ MuJoCo's Jacobians on a kinematic copy of the robot whose configuration integrat
 the task-error loop on the measured configuration instead made the G1 tip over backwards
 while crouching: the servo lag inside that loop destabilised it.) A null-space term pulls the
 joints towards the nominal posture.
+
+The servo targets carry feedforward offsets (:mod:`.servo_ff`): the static torques of the
+plan's contact forces, the swing leg's inertial torques and the ankles' centre-of-pressure
+feedback. While walking, the copy is re-anchored to the real support foot at every lift-off
+(:meth:`WholeBodyKinematics.anchor`, called by :func:`ferroqp.sim.walk.walk`).
 """
 
 from __future__ import annotations
@@ -19,6 +24,7 @@ import numpy as np
 import numpy.typing as npt
 
 from .g1 import G1
+from .servo_ff import AnkleDamping, contact_forces, static_torques, swing_inertia
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -81,8 +87,8 @@ class TaskTargets:
     A foot with no load is in the air."""
     com_acc: FloatArray = field(default_factory=lambda: np.zeros(3))
     zmp: FloatArray | None = None
-    """Planned ZMP (x, y) now, for the inverse-dynamics tracker's centre-of-pressure task
-    (None: no such task)."""
+    """ZMP (x, y) wanted now: the inverse-dynamics tracker's centre-of-pressure task, the
+    kinematic tracker's contact forces (None: no such task; standing)."""
 
 
 class WholeBodyKinematics:
@@ -104,7 +110,8 @@ class WholeBodyKinematics:
         # The servos apply kp(ctrl − q) − kv q̇; offsetting the target by (kv/kp) q̇_des cancels
         # the damping's lag while a joint moves (the swing leg lagged then overshot its target).
         self._kv_over_kp = -robot.model.actuator_biasprm[:, 2] / self._kp
-        self._mass = float(robot.model.body_subtreemass[robot.pelvis])
+        self.ankles = AnkleDamping(robot)
+        self._qdot = np.zeros(nv)
 
     def anchor(self, side: str, pos: FloatArray, R: FloatArray, yaw: bool = True) -> FloatArray:
         """Move the kinematic copy's floating base so its ``side`` foot lies at the measured
@@ -163,36 +170,12 @@ class WholeBodyKinematics:
         mujoco.mj_comPos(m, d)
         self.q_cmd = d.qpos[7:].copy()
         damping_ff = self._kv_over_kp * qdot[6:]
-        return self.q_cmd + damping_ff + self.gravity_feedforward(targets.load) / self._kp
-
-    def gravity_feedforward(self, load: dict[str, float] | None) -> FloatArray:
-        """Static joint torques holding the kinematic copy against gravity on its feet.
-
-        ``τ = g(q) − Σ_f J_fᵀ w_f m g e_z``, each foot's share ``w_f`` of the weight acting
-        straight up at the point of its sole under the CoM. The position servos (kp 500) would
-        otherwise sag by τ/kp, several centiradians at the knees and hips, which shifts the
-        real CoM behind the kinematic one; the servo target is offset by ``τ/kp`` instead.
-        """
-        m, d, r = self.robot.model, self.kin, self.robot
-        c = d.subtree_com[r.pelvis]
-        feet = {side: d.xpos[b] for side, b in r.feet.items()}
-        if load is None:
-            yl, yr = feet["left"][1], feet["right"][1]
-            wl = float(np.clip((c[1] - yr) / (yl - yr), 0.0, 1.0)) if yl != yr else 0.5
-            load = {"left": wl, "right": 1.0 - wl}
-        d.qvel[:] = 0.0
-        bias = np.zeros(m.nv)
-        mujoco.mj_rne(m, d, 0, bias)
-        tau = bias.copy()
-        weight = self._mass * 9.81
-        jp = np.zeros((3, m.nv))
-        for side, w in load.items():
-            if w <= 0.0:
-                continue
-            b = r.feet[side]
-            R = d.xmat[b].reshape(3, 3)
-            local = R.T @ (c - feet[side])
-            point = feet[side] + R @ np.array([np.clip(local[0], -0.04, 0.11), 0.0, -0.03])
-            mujoco.mj_jac(m, d, jp, None, point, b)
-            tau -= jp.T @ np.array([0.0, 0.0, w * weight])
-        return tau[6:]
+        qacc, self._qdot = (qdot - self._qdot) / dt, qdot
+        contacts = contact_forces(r, d, targets.com_acc, targets.zmp, targets.load)
+        tau = static_torques(r, d, contacts)
+        offset = np.zeros(m.nu)
+        if targets.zmp is not None:  # walking: the plan's contact forces are known
+            swinging = [s for s, w in (targets.load or {}).items() if w <= 0.0]
+            tau += swing_inertia(r, d, qdot, qacc, swinging[0] if swinging else None)
+            offset = self.ankles.update(contacts, dt)
+        return self.q_cmd + damping_ff + tau / self._kp + offset
