@@ -105,10 +105,13 @@ def test_footsteps_adapt_to_the_push():
     assert shift.max() > 0.02
 
 
-def test_kinematic_tracker_runs_and_reports():
-    m = walk(WalkConfig(seconds=0.5, tracker="kinematic")).metrics
+def test_kinematic_tracker_walks_the_defaults():
+    # The pseudoinverse scheme of seed 000 with its servo feedforward and ankle feedback.
+    m = walk(WalkConfig(seconds=20.0, tracker="kinematic")).metrics
     assert not m["fell"]
-    assert m["duration_s"] == pytest.approx(0.5)
+    assert m["duration_s"] == pytest.approx(20.0)
+    assert m["distance_m"] >= 3.0
+    assert m["zmp_inside_fraction"] >= 0.95
 
 
 def test_bad_tracker_is_rejected():

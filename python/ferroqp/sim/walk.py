@@ -80,6 +80,13 @@ measured state that differs by millimetres has no room to correct it (measured: 
 the measured-state loop falls at 2 s on the defaults, with it the defaults walk)."""
 
 
+KIN_DCM_GAIN = 2.0
+"""Kinematic tracker: gain from the measured DCM's error against the state IS-MPC was solved
+from (what its stability constraint could not hold, see :class:`_Generator`) to the wanted
+ZMP, ``z = z_plan + k(ξ − ξ_solved)``; with k > 1 the error decays as ``e^{−(k−1)ηt}``
+(measured: without it the G1 falls after the 4 N·s push with automatic footsteps)."""
+
+
 @dataclass
 class WalkConfig:
     """What to walk and how."""
@@ -98,8 +105,9 @@ class WalkConfig:
     tracker: str = "dynamic"
     """``"dynamic"``: the inverse-dynamics QP (:mod:`.dynamics`) on the measured robot;
     ``"kinematic"``: the pseudoinverse scheme of seed 000 on a kinematic copy (:mod:`.wbc`),
-    which falls after about 3.4 s (the servo lag and the swing leg's momentum, see
-    :mod:`.dynamics`)."""
+    its servo targets offset by feedforward torques and the ankles' centre-of-pressure
+    feedback (:mod:`.servo_ff`), the copy anchored to the real support foot at each lift-off
+    and the DCM error IS-MPC cannot hold fed back through the ZMP (:data:`KIN_DCM_GAIN`)."""
     state_feedback: float | None = None
     """Weight of the measured CoM state against the generator's own prediction (0…1) in the
     state the generator is re-solved from each tick; None: 1 for IS-MPC (of the measured
@@ -199,6 +207,32 @@ def _targets(
             load = {side: float(side != swinging) for side in ("left", "right")}
     com, com_vel, com_acc = gen
     return TaskTargets(com, com_vel, yaw, feet, load, com_acc, zmp)
+
+
+def _anchor_at_lift_off(
+    plan: FootstepPlan,
+    t: float,
+    robot: G1,
+    tracker: WholeBodyKinematics,
+    stance: dict[str, FloatArray],
+    anchored: int,
+) -> int:
+    """At the lift-off of step ``j`` (once, ``anchored`` is the last step anchored), move the
+    kinematic copy onto the real support foot and hold that foot where it really stands.
+
+    The soft servos misplace each real footstep by centimetres and the support foot slips in
+    yaw by degrees while the other swings; an unanchored copy's targets drift away from the
+    real robot (measured: 9 cm after 10 s, the ZMP then mostly outside the planned feet).
+    Returns the step anchored last."""
+    sw = swing_phase(plan, t)
+    if sw is None or sw[1] - 1 == anchored:
+        return anchored
+    j = sw[1] - 1
+    side = plan.sides[j]
+    pos, R = robot.foot_pose(side)
+    tracker.anchor(side, pos, R)
+    stance[side] = np.array([pos[0], pos[1], math.atan2(R[1, 0], R[0, 0])])
+    return j
 
 
 class _Generator:
@@ -325,6 +359,7 @@ def walk(cfg: WalkConfig, *, progress: bool = False, render: bool = False) -> Wa
         bar = tqdm(total=ticks, unit="tick", desc="walk")
     wall0 = time.perf_counter()
     fell = False
+    anchored = -1
     for k in range(ticks):
         t_sim = k * cfg.delta
         t = t_sim - cfg.settle  # plan time; negative while crouching to walking height
@@ -363,7 +398,13 @@ def walk(cfg: WalkConfig, *, progress: bool = False, render: bool = False) -> Wa
                 mujoco.mj_step(m, d)
         else:
             # The kinematic copy is integrated over the tick towards the end-of-tick target.
-            targets = _targets(plan, t, (com_next, *com_state[1:]), ground, stance)
+            zmp_des = None
+            if t >= 0:
+                # What IS-MPC could not hold of the measured DCM, the ZMP feeds back.
+                xi_err = (measured[:, 0] - now[:, 0]) + (measured[:, 1] - now[:, 1]) / gen.eta
+                zmp_des = zmp_plan + KIN_DCM_GAIN * xi_err
+                anchored = _anchor_at_lift_off(plan, t, robot, tracker, stance, anchored)
+            targets = _targets(plan, t, (com_next, *com_state[1:]), ground, stance, zmp_des)
             d.ctrl[:] = tracker.step(targets, cfg.delta)
             for _ in range(substeps):
                 mujoco.mj_step(m, d)
