@@ -22,6 +22,20 @@ RUNS: list[tuple[str, dict]] = [
     ),
     ("--method preview", {"method": "preview"}),
     ("--tracker kinematic", {"tracker": "kinematic"}),
+    ("--tracker kinematic --turn 0.2", {"tracker": "kinematic", "turn": 0.2}),
+    (
+        '--tracker kinematic --push "t=5.0,fy=20,dur=0.1"',
+        {"tracker": "kinematic", "pushes": [Push.parse("t=5.0,fy=20,dur=0.1")]},
+    ),
+    ("--tracker kinematic --auto-footsteps", {"tracker": "kinematic", "auto_footsteps": True}),
+    (
+        '--tracker kinematic --auto-footsteps --push "t=5.0,fy=40,dur=0.1"',
+        {
+            "tracker": "kinematic",
+            "auto_footsteps": True,
+            "pushes": [Push.parse("t=5.0,fy=40,dur=0.1")],
+        },
+    ),
     ("--state-feedback 0", {"state_feedback": 0.0}),
     (
         '--state-feedback 0 --push "t=5.0,fy=20,dur=0.1"',

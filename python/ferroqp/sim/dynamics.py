@@ -24,9 +24,11 @@ plan, so the task's weight falls with the CoM error: it halves at ``zmp_relax``.
 Why not the kinematic scheme alone: the G1's position servos are soft (kp 500 on a 33 kg
 robot whose legs weigh 7.2 kg each), so a kinematic reference is tracked with a lag, and the
 swing leg's angular momentum — which the LIP ignores — moves the real ZMP by up to 12 cm at
-the default step timing. Both push the ZMP onto the sole's edge and the robot falls within a
-few steps (BENCHMARKS.md, issue notes). The QP instead chooses the contact forces inside the
-soles and the accelerations together, so the ZMP stays in the support polygon by construction.
+the default step timing. Bare, it falls within a few steps; it walks with feedforward
+offsets and ankle feedback on its servo targets (:mod:`.servo_ff`), but tracks the planned
+ZMP less closely (0.029 m RMSE on the defaults against 0.013 m). The QP instead chooses the
+contact forces inside the soles and the accelerations together, so the ZMP stays in the
+support polygon by construction.
 
 The torques reach the robot through its position servos: with a target
 ``q + (τ + kv q̇)/kp`` a servo applies ``kp(target − q) − kv q̇ = τ``. The target is refreshed
