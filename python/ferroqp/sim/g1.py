@@ -65,41 +65,38 @@ class G1:
         b = self.feet[side]
         return self.data.xpos[b].copy(), self.data.xmat[b].reshape(3, 3).copy()
 
+    def _pressure(self, body: int | None) -> tuple[float, FloatArray]:
+        """Total normal force of the floor contacts (of ``body``'s geoms only, unless None)
+        and its centre of pressure (world; zeros without force)."""
+        force = np.zeros(6)
+        total, moment = 0.0, np.zeros(3)
+        for i in range(self.data.ncon):
+            con = self.data.contact[i]
+            if self.floor not in (con.geom1, con.geom2):
+                continue
+            other = con.geom2 if con.geom1 == self.floor else con.geom1
+            if body is not None and self.model.geom_bodyid[other] != body:
+                continue
+            mujoco.mj_contactForce(self.model, self.data, i, force)
+            fz = abs(float((con.frame.reshape(3, 3).T @ force[:3])[2]))
+            total += fz
+            moment += fz * con.pos
+        return total, moment / total if total > 0.0 else moment
+
     def zmp(self) -> FloatArray | None:
         """ZMP from the floor contact forces (flat floor at z = 0), or None without contact.
 
         On flat ground the ZMP is the centre of pressure: the normal-force-weighted mean of
         the contact points.
         """
-        force = np.zeros(6)
-        total, moment = 0.0, np.zeros(2)
-        for i in range(self.data.ncon):
-            con = self.data.contact[i]
-            if self.floor not in (con.geom1, con.geom2):
-                continue
-            mujoco.mj_contactForce(self.model, self.data, i, force)
-            fz = float((con.frame.reshape(3, 3).T @ force[:3])[2])
-            fz = abs(fz)
-            total += fz
-            moment += fz * con.pos[:2]
-        return moment / total if total > 1.0 else None
+        total, cop = self._pressure(None)
+        return cop[:2] if total > 1.0 else None
 
     def foot_contact(self, side: str) -> tuple[float, FloatArray] | None:
         """Normal force (N) and centre of pressure (world) of foot ``side`` on the floor, or
         None when it carries less than 1 N."""
-        force = np.zeros(6)
-        total, moment = 0.0, np.zeros(3)
-        b = self.feet[side]
-        for i in range(self.data.ncon):
-            con = self.data.contact[i]
-            other = con.geom2 if con.geom1 == self.floor else con.geom1
-            if self.floor not in (con.geom1, con.geom2) or self.model.geom_bodyid[other] != b:
-                continue
-            mujoco.mj_contactForce(self.model, self.data, i, force)
-            fz = abs(float((con.frame.reshape(3, 3).T @ force[:3])[2]))
-            total += fz
-            moment += fz * con.pos
-        return (total, moment / total) if total > 1.0 else None
+        total, cop = self._pressure(self.feet[side])
+        return (total, cop) if total > 1.0 else None
 
     def tilt(self) -> float:
         """Angle (rad) between the torso's z axis and the vertical."""
