@@ -462,7 +462,8 @@ impl Nnls {
     /// may hold at its exact solution: the refinement step can push them out by its own
     /// rounding); each later one drops the rows whose multipliers came out of the wrong sign
     /// or adds the rows the polished point violates, up to `POLISH_ROUNDS`. Kept if the
-    /// result meets the tolerances or is no worse in residuals and gap. Allocates, but only
+    /// result meets the tolerances or is no worse in residuals (one within its tolerance
+    /// counts as no worse) and gap. Allocates, but only
     /// runs for a solve that would otherwise end inaccurate.
     fn polish(&mut self, sol: &mut Solution, gap: f64) -> PolishStatus {
         let pr = &self.problem;
@@ -576,11 +577,12 @@ impl Nnls {
             ..sol.clone()
         };
         let cand_gap = self.grade(&mut cand, &meas, None);
-        // Short of the tolerances, a point no worse in any measure (within a tenth of the
-        // absolute tolerance) is still the better answer.
+        // Short of the tolerances, a point no worse in any measure is still the better
+        // answer; a residual within its tolerance counts as no worse than a smaller one
+        // (QGROW15: primal 2.6e-10 → 3.5e-10 against 1e-9 while the gap falls 60-fold).
         let slack = 0.1 * s.eps_abs;
-        let no_worse = cand.prim_res <= sol.prim_res.max(slack)
-            && cand.dual_res <= sol.dual_res.max(slack)
+        let no_worse = cand.prim_res <= sol.prim_res.max(meas.eps_prim(s))
+            && cand.dual_res <= sol.dual_res.max(meas.eps_dual(s))
             && cand_gap <= gap.max(slack);
         if cand.status != Status::Solved && !no_worse {
             return PolishStatus::Failed;
