@@ -9,6 +9,13 @@
 //! unit length, and `d` is divided by `δ`, the largest violation of the unconstrained
 //! minimizer (a lower bound on `‖u*‖`), so that the NNLS columns `[M_kᵀ; d_k]` all have norms
 //! in `[1, √2]` for the constraints that matter, whatever the units of the problem.
+//!
+//! `M` is formed only when the active set needs it: if the unconstrained minimizer `−Q⁻¹c`
+//! violates no row beyond the entering tolerance, it is the answer and no column is formed
+//! (the common case in condensed MPC, where forming `M` was most of the setup: n²·rows/2
+//! flops against one product with `G`). Otherwise every column is formed at once, by the
+//! same blocked triangular solves as an up-front setup, so the numbers do not depend on
+//! when that happens; the columns are kept for later solves.
 
 use super::kernels::mat_t_vec;
 use crate::linalg::DenseCholesky;
@@ -31,24 +38,36 @@ pub(super) struct Ldp {
     pub(super) m: usize,
     pub(super) box_var: Vec<usize>,
     pub(super) chol: DenseCholesky,
-    /// Columns `M_rᵀ/ν_r`, column-major `n × rows`.
+    /// Columns `M_rᵀ/ν_r`, column-major `n × rows`, once [`Ldp::formed`]; the raw `G_rᵀ`
+    /// before.
     pub(super) mt: Vec<f64>,
-    /// Row norms `ν_r = ‖M_r‖`; zero for a zero row of A.
+    /// Whether `mt` holds `M` (see the module docs).
+    pub(super) formed: bool,
+    /// Per row: `G_r ≠ 0`.
+    pub(super) nonzero: Vec<bool>,
+    /// Row norms `ν_r = ‖M_r‖` once formed; zero for a zero row of A.
     pub(super) nu: Vec<f64>,
-    /// Per candidate: `±bound/ν` (infinite when the bound is).
+    /// Per candidate: `±bound` (infinite when the bound is).
+    bound: Vec<f64>,
+    /// Per candidate: `±bound/ν` once formed.
     pub(super) sb: Vec<f64>,
     /// Per candidate: a finite bound on a nonzero row.
     pub(super) allowed: Vec<bool>,
-    /// Per candidate: `d_k / δ`.
+    /// Per candidate: `d_k / δ`; before `M` is formed, the slack of `−Q⁻¹c` in the
+    /// problem's units (`ν_r d_k`, with δ = 1).
     pub(super) d: Vec<f64>,
     pub(super) delta: f64,
     /// Per candidate: the violation, in the units of `d`, above which it enters the active
-    /// set (see [`Ldp::set_linear`]).
+    /// set (see [`Ldp::set_linear`]); in the problem's units before `M` is formed.
     pub(super) thr: Vec<f64>,
     /// `L⁻¹c` for the current linear term `c`.
     pub(super) t: Vec<f64>,
     /// `M_r t / ν_r` per row (work vector of `set_linear`).
     mtt: Vec<f64>,
+    /// `L⁻ᵀt = Q⁻¹c` (work vector of `set_linear`).
+    w: Vec<f64>,
+    /// The entering tolerance of the last `set_linear`.
+    tol: f64,
 }
 
 #[inline]
@@ -61,7 +80,8 @@ pub(super) fn sign(k: usize) -> f64 {
 }
 
 impl Ldp {
-    /// Builds `Mᵀ` from a factored `chol` (of `P + εI`).
+    /// The least-distance data for a factored `chol` (of `P + εI`), with `M` not formed
+    /// yet ([`Ldp::form`]).
     pub(super) fn new(problem: &Problem, box_var: Vec<usize>, chol: DenseCholesky) -> Self {
         let (n, m) = (problem.n(), problem.m());
         let rows = m + box_var.len();
@@ -80,6 +100,46 @@ impl Ldp {
                 }
             }
         }
+        for (k, &j) in box_var.iter().enumerate() {
+            mt[(m + k) * n + j] = 1.0;
+        }
+        let nonzero = (0..rows)
+            .map(|r| mt[r * n..(r + 1) * n].iter().any(|&v| v != 0.0))
+            .collect();
+        let mut ldp = Self {
+            n,
+            m,
+            box_var,
+            chol,
+            mt,
+            formed: false,
+            nonzero,
+            nu: vec![0.0; rows],
+            bound: vec![0.0; 2 * rows],
+            sb: vec![0.0; 2 * rows],
+            allowed: vec![false; 2 * rows],
+            d: vec![0.0; 2 * rows],
+            delta: 1.0,
+            thr: vec![0.0; 2 * rows],
+            t: vec![0.0; n],
+            mtt: vec![0.0; rows],
+            w: vec![0.0; n],
+            tol: 0.0,
+        };
+        ldp.set_bounds_only(problem);
+        ldp
+    }
+
+    /// Forms `Mᵀ = L⁻¹Gᵀ` in `mt` (which holds `Gᵀ`) and normalizes its columns, then the
+    /// LDP data for the current linear term. Allocates only for the box inversion, once per
+    /// setup.
+    pub(super) fn form(&mut self) {
+        if self.formed {
+            return;
+        }
+        let (n, m, rows) = (self.n, self.m, self.rows());
+        let mt = &mut self.mt;
+        let chol = &self.chol;
         if m > 0 {
             let rhs = MatMut::from_column_major_slice_mut(&mut mt[..n * m], n, m);
             faer::linalg::triangular_solve::solve_lower_triangular_in_place(
@@ -88,7 +148,7 @@ impl Ldp {
                 Par::Seq,
             );
         }
-        let nb = box_var.len();
+        let nb = self.box_var.len();
         if 3 * nb >= n && n > INVERT_MIN_N {
             // Box rows are unit vectors, so their columns are columns of L⁻¹: one triangular
             // inversion (n³/6 flops) instead of a solve per box (n² each).
@@ -98,16 +158,13 @@ impl Ldp {
                 chol.l(),
                 Par::Seq,
             );
-            for (k, &j) in box_var.iter().enumerate() {
+            for (k, &j) in self.box_var.iter().enumerate() {
                 let col = &mut mt[(m + k) * n..(m + k + 1) * n];
                 for (i, c) in col.iter_mut().enumerate().skip(j) {
                     *c = inv[(i, j)];
                 }
             }
         } else if nb > 0 {
-            for (k, &j) in box_var.iter().enumerate() {
-                mt[(m + k) * n + j] = 1.0;
-            }
             let rhs = MatMut::from_column_major_slice_mut(&mut mt[n * m..], n, nb);
             faer::linalg::triangular_solve::solve_lower_triangular_in_place(
                 chol.l(),
@@ -115,7 +172,6 @@ impl Ldp {
                 Par::Seq,
             );
         }
-        let mut nu = vec![0.0; rows];
         for r in 0..rows {
             let col = &mut mt[r * n..(r + 1) * n];
             // A plain sum, not `dot`'s four accumulators: the faster sum rounds differently,
@@ -124,26 +180,12 @@ impl Ldp {
             let norm = col.iter().map(|v| v * v).sum::<f64>().sqrt();
             if norm > f64::MIN_POSITIVE {
                 col.iter_mut().for_each(|v| *v /= norm);
-                nu[r] = norm;
+                self.nu[r] = norm;
             }
         }
-        let mut ldp = Self {
-            n,
-            m,
-            box_var,
-            chol,
-            mt,
-            nu,
-            sb: vec![0.0; 2 * rows],
-            allowed: vec![false; 2 * rows],
-            d: vec![0.0; 2 * rows],
-            delta: 1.0,
-            thr: vec![0.0; 2 * rows],
-            t: vec![0.0; n],
-            mtt: vec![0.0; rows],
-        };
-        ldp.set_bounds(problem);
-        ldp
+        self.formed = true;
+        self.normalize_bounds();
+        self.formed_entries();
     }
 
     pub(super) fn rows(&self) -> usize {
@@ -158,6 +200,13 @@ impl Ldp {
 
     /// Reads the bounds of the problem into the candidates.
     pub(super) fn set_bounds(&mut self, problem: &Problem) {
+        self.set_bounds_only(problem);
+        if self.formed {
+            self.normalize_bounds();
+        }
+    }
+
+    fn set_bounds_only(&mut self, problem: &Problem) {
         let m = self.m;
         for r in 0..self.rows() {
             let (lo, hi) = if r < m {
@@ -167,11 +216,16 @@ impl Ldp {
                 (problem.lb()[j], problem.ub()[j])
             };
             let (lo, hi) = (lower_bound(lo), upper_bound(hi));
-            let nu = self.nu[r];
-            self.sb[2 * r] = hi / nu;
-            self.sb[2 * r + 1] = -lo / nu;
-            self.allowed[2 * r] = nu > 0.0 && hi.is_finite();
-            self.allowed[2 * r + 1] = nu > 0.0 && lo.is_finite();
+            self.bound[2 * r] = hi;
+            self.bound[2 * r + 1] = -lo;
+            self.allowed[2 * r] = self.nonzero[r] && hi.is_finite();
+            self.allowed[2 * r + 1] = self.nonzero[r] && lo.is_finite();
+        }
+    }
+
+    fn normalize_bounds(&mut self) {
+        for (k, sb) in self.sb.iter_mut().enumerate() {
+            *sb = self.bound[k] / self.nu[k / 2];
         }
     }
 
@@ -180,9 +234,42 @@ impl Ldp {
     /// `tol·(1 + |b|)` in the problem's own units — `ν_r δ` times the violation in the
     /// normalized LDP — but never below `1e-13`, above the rounding level of `w` (sums of
     /// O(1) terms of the normalized data).
+    ///
+    /// Before `M` is formed, the test is on `−Q⁻¹c` in the problem's units (one product
+    /// with `G`); if a row fails it, `M` is formed ([`Ldp::form`]), else nothing can enter
+    /// and `d`, the thresholds and δ = 1 are left in those units.
     pub(super) fn set_linear(&mut self, c: &[f64], tol: f64) {
+        self.tol = tol;
         self.t.copy_from_slice(c);
         self.chol.solve_l(&mut self.t);
+        if self.formed {
+            self.formed_entries();
+            return;
+        }
+        self.w.copy_from_slice(&self.t);
+        self.chol.solve_lt(&mut self.w);
+        mat_t_vec(&self.mt, self.n, self.rows(), &self.w, &mut self.mtt);
+        self.delta = 1.0;
+        let mut violated = false;
+        for k in 0..self.d.len() {
+            if self.allowed[k] {
+                // ±bound ∓ G_r z at z = −Q⁻¹c = −w.
+                self.d[k] = self.bound[k] + sign(k) * self.mtt[k / 2];
+                self.thr[k] = tol * (1.0 + self.bound[k].abs());
+                violated |= -self.d[k] > self.thr[k];
+            } else {
+                self.d[k] = 0.0;
+                self.thr[k] = 0.0;
+            }
+        }
+        if violated {
+            self.form();
+        }
+    }
+
+    /// `d`, δ and the thresholds from `t` and the formed `M`.
+    fn formed_entries(&mut self) {
+        let tol = self.tol;
         let mut worst = 0.0f64;
         let mut largest = 0.0f64;
         mat_t_vec(&self.mt, self.n, self.rows(), &self.t, &mut self.mtt);

@@ -80,8 +80,9 @@ const AUTO_CHANGES_PER_ROW: usize = 50;
 /// the last polished point violates.
 const POLISH_ROUNDS: usize = 4;
 
-/// A set-up NNLS solver: `P + εI` factored and `M` formed once. Vector updates (q, bounds)
-/// cost nothing at update time; matrix updates redo the setup.
+/// A set-up NNLS solver: `P + εI` factored once, and `M` formed once, by the first solve
+/// that needs it ([`ldp`]). Vector updates (q, bounds) cost nothing at update time; matrix
+/// updates redo the setup.
 pub struct Nnls {
     problem: Problem,
     settings: Settings,
@@ -273,7 +274,7 @@ impl Nnls {
     /// drops such rows).
     fn zero_row_certificate(&self) -> Option<Certificate> {
         let (n, m) = (self.problem.n(), self.problem.m());
-        (0..m).filter(|&r| self.ldp.nu[r] == 0.0).find_map(|r| {
+        (0..m).filter(|&r| !self.ldp.nonzero[r]).find_map(|r| {
             let (l, u) = (self.problem.l()[r], self.problem.u()[r]);
             let side = if u < 0.0 {
                 1.0
@@ -868,7 +869,7 @@ impl QpMethod for Nnls {
                 self.c[j] = self.problem.q()[j] - self.eps * self.center[j];
             }
             self.ldp.set_linear(&self.c, s.nnls_tol);
-            self.active.shift(&self.ldp, &self.start);
+            self.active.shift(&mut self.ldp, &self.start);
             let budget = max_changes.saturating_sub(outer);
             // With an automatic ε, a subproblem gets a stall budget before ε is raised.
             let can_raise = s.nnls_eps == 0.0 && raises < MAX_EPS_RAISES;

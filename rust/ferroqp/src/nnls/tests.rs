@@ -282,3 +282,53 @@ fn accelerated_centres_cut_the_proximal_iterations_of_an_lp() {
     assert_eq!(sol.status, Status::Solved, "{sol:?}");
     close(&sol.x, &[1e4], 1e-9);
 }
+
+#[test]
+fn m_is_formed_only_when_a_row_is_violated() {
+    // min ½‖x‖² − 3x₁ (x* = 3e₁ unconstrained) under 22 rows that x* satisfies: x₁ ± x₂ ≤ u₀,
+    // then x₂ + k·x₃ ≤ 10 + k. With u₀ = 4 the answer is x* itself and M is never formed.
+    let n = 3;
+    let rows = 22;
+    let mut a = vec![0.0; rows * n];
+    a[..6].copy_from_slice(&[1.0, 1.0, 0.0, 1.0, -1.0, 0.0]);
+    let mut u = vec![4.0, 4.0];
+    for k in 0..20 {
+        a[(2 + k) * n + 1] = 1.0;
+        a[(2 + k) * n + 2] = k as f64;
+        u.push(10.0 + k as f64);
+    }
+    let pr = Problem::new(
+        dense(n, n, &identity(n, 1.0)),
+        Triangle::Full,
+        vec![-3.0, 0.0, 0.0],
+    )
+    .unwrap()
+    .with_constraints(dense(rows, n, &a), None, Some(u.clone()))
+    .unwrap();
+    let mut nnls = Nnls::new(pr, tight()).unwrap();
+    let sol = nnls.solve();
+    assert_eq!(sol.status, Status::Solved);
+    close(&sol.x, &[3.0, 0.0, 0.0], 1e-15);
+    assert!(sol.y.iter().all(|&v| v == 0.0));
+    assert!(!nnls.ldp.formed);
+
+    // u₀ = 2 cuts x* off: M is formed and x₁ + x₂ ≤ 2 is active at (2.5, −0.5, 0), y₀ = ½
+    // (x₁ − 3 + y₀ = 0, x₂ + y₀ = 0).
+    u[0] = 2.0;
+    nnls.update_bounds(None, Some(&u)).unwrap();
+    let sol = nnls.solve();
+    assert_eq!(sol.status, Status::Solved);
+    assert!(nnls.ldp.formed);
+    close(&sol.x, &[2.5, -0.5, 0.0], 1e-14);
+    close(&sol.y[..2], &[0.5, 0.0], 1e-14);
+    assert!(sol.y[2..].iter().all(|&v| v == 0.0));
+
+    // Back to u₀ = 4, warm-started from that active set: M is kept, the answer is x* again.
+    u[0] = 4.0;
+    nnls.update_bounds(None, Some(&u)).unwrap();
+    let sol = nnls.solve();
+    assert_eq!(sol.status, Status::Solved);
+    assert!(nnls.ldp.formed);
+    close(&sol.x, &[3.0, 0.0, 0.0], 1e-14);
+    assert!(sol.y.iter().all(|&v| v == 0.0));
+}
