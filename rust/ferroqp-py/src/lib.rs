@@ -141,28 +141,15 @@ fn array2<'py>(arg: &'static str, obj: &Bound<'py, PyAny>) -> PyResult<PyReadonl
 }
 
 /// Copies `arr` into `out` in row-major order, whatever its strides.
-fn copy_rows(arr: &PyReadonlyArray2<'_, f64>, out: &mut [f64]) {
+/// Appends the entries of `arr` in row-major order to `out` (no zeroing pass first).
+fn extend_rows(arr: &PyReadonlyArray2<'_, f64>, out: &mut Vec<f64>) {
     // ndarray's `as_slice` is Some for row-major (standard) layout only; numpy's
     // `PyReadonlyArray::as_slice` would also hand out a Fortran-ordered buffer as is.
     let view = arr.as_array();
     match view.as_slice() {
-        Some(s) => out.copy_from_slice(s),
-        None => out.iter_mut().zip(view.iter()).for_each(|(o, v)| *o = *v),
+        Some(s) => out.extend_from_slice(s),
+        None => out.extend(view.iter().copied()),
     }
-}
-
-/// True if every entry is finite: `x·0` is NaN exactly for ±inf and NaN, and sixteen
-/// independent sums of it vectorize (a short-circuiting scan does not).
-fn all_finite(v: &[f64]) -> bool {
-    let mut acc = [0.0f64; 16];
-    let mut chunks = v.chunks_exact(16);
-    for c in &mut chunks {
-        for (a, x) in acc.iter_mut().zip(c) {
-            *a += x * 0.0;
-        }
-    }
-    let tail: f64 = chunks.remainder().iter().map(|x| x * 0.0).sum();
-    acc.iter().sum::<f64>() + tail == 0.0
 }
 
 /// Checks the right-hand side of a qpsolvers-form block of `rows` rows.
@@ -340,11 +327,11 @@ impl CoreSolver {
         // checked for finiteness by one vectorized pass.
         let p_arr = array2("P", p)?;
         let (pr, pc) = p_arr.as_array().dim();
-        let mut p = DenseMatrix::zeros(pr, pc);
-        copy_rows(&p_arr, p.data_mut());
-        if !all_finite(p.data()) {
-            return Err(problem_err("P", "contains NaN or infinite entries"));
-        }
+        let mut p_data = Vec::with_capacity(pr * pc);
+        extend_rows(&p_arr, &mut p_data);
+        // The length is right by construction: the only error left is a non-finite entry.
+        let p = DenseMatrix::new("P", pr, pc, p_data)
+            .map_err(|_| problem_err("P", "contains NaN or infinite entries"))?;
         // [G; A] in one matrix; an error names the block it is in.
         let (g, a) = (g.filter(|o| !o.is_none()), a.filter(|o| !o.is_none()));
         let blocks = [("G", "h", g, false), ("A", "b", a, true)];
@@ -374,14 +361,10 @@ impl CoreSolver {
         let mut l = Vec::with_capacity(m);
         let mut u = Vec::with_capacity(m);
         let constraints = if m > 0 {
-            let mut stacked = DenseMatrix::zeros(m, n);
+            let mut stacked = Vec::with_capacity(m * n);
             let mut start = 0;
-            for (name, arr, r, rhs, equality) in &arrays {
-                let block = &mut stacked.data_mut()[start * n..(start + r) * n];
-                copy_rows(arr, block);
-                if !all_finite(block) {
-                    return Err(problem_err(name, "contains NaN or infinite entries"));
-                }
+            for (_, arr, r, rhs, equality) in &arrays {
+                extend_rows(arr, &mut stacked);
                 if *equality {
                     l.extend_from_slice(rhs);
                 } else {
@@ -390,6 +373,16 @@ impl CoreSolver {
                 u.extend_from_slice(rhs);
                 start += r;
             }
+            // One finiteness pass over the stack; on failure, the block it failed in.
+            let stacked = DenseMatrix::new("A", m, n, stacked).map_err(|e| {
+                arrays
+                    .iter()
+                    .find(|(_, arr, ..)| !arr.as_array().iter().all(|v| v.is_finite()))
+                    .map_or_else(
+                        || to_py(e),
+                        |(name, ..)| problem_err(name, "contains NaN or infinite entries"),
+                    )
+            })?;
             Some(stacked)
         } else {
             None

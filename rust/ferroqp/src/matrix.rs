@@ -28,7 +28,24 @@ pub enum Matrix {
     Sparse(CscMatrix),
 }
 
+/// True if every entry is finite: `x·0` is NaN exactly for ±inf and NaN, and sixteen
+/// independent sums of it vectorize (a short-circuiting scan does not).
+pub fn all_finite(v: &[f64]) -> bool {
+    let mut acc = [0.0f64; 16];
+    let mut chunks = v.chunks_exact(16);
+    for c in &mut chunks {
+        for (a, x) in acc.iter_mut().zip(c) {
+            *a += x * 0.0;
+        }
+    }
+    let tail: f64 = chunks.remainder().iter().map(|x| x * 0.0).sum();
+    acc.iter().sum::<f64>() + tail == 0.0
+}
+
 fn check_finite(arg: &'static str, values: &[f64]) -> Result<()> {
+    if all_finite(values) {
+        return Ok(());
+    }
     match values.iter().position(|v| !v.is_finite()) {
         None => Ok(()),
         Some(k) => Err(Error::problem(

@@ -85,14 +85,12 @@ impl Ldp {
     pub(super) fn new(problem: &Problem, box_var: Vec<usize>, chol: DenseCholesky) -> Self {
         let (n, m) = (problem.n(), problem.m());
         let rows = m + box_var.len();
-        let mut mt = vec![0.0; n * rows];
+        let mut mt = Vec::with_capacity(n * rows);
         match problem.a() {
-            Matrix::Dense(a) => {
-                for r in 0..m {
-                    mt[r * n..(r + 1) * n].copy_from_slice(a.row(r));
-                }
-            }
+            // Row-major A is column-major Aᵀ: one copy, no zeroing first.
+            Matrix::Dense(a) => mt.extend_from_slice(a.data()),
             Matrix::Sparse(a) => {
+                mt.resize(n * m, 0.0);
                 for j in 0..n {
                     for (r, v) in a.col(j) {
                         mt[r * n + j] = v;
@@ -100,6 +98,7 @@ impl Ldp {
                 }
             }
         }
+        mt.resize(n * rows, 0.0);
         for (k, &j) in box_var.iter().enumerate() {
             mt[(m + k) * n + j] = 1.0;
         }
