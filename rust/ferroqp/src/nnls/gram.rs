@@ -1,6 +1,7 @@
 //! Cholesky factor `G = L Lᵀ` of the Gram matrix of the passive NNLS columns, kept up to date
 //! as columns enter (one forward solve) and leave (one rank-1 update of the trailing block),
-//! so the active set never refactors from scratch. Storage is sized once.
+//! so the active set never refactors from scratch. Storage is sized once, on first use
+//! ([`GramFactor::reserve`]).
 
 use crate::matrix::dot;
 
@@ -18,12 +19,22 @@ pub(super) struct GramFactor {
 }
 
 impl GramFactor {
+    /// A factor for up to `cap` columns; its storage comes with [`Self::reserve`].
     pub(super) fn new(cap: usize) -> Self {
         Self {
             cap,
             len: 0,
-            l: vec![0.0; cap * cap],
-            v: vec![0.0; cap],
+            l: Vec::new(),
+            v: Vec::new(),
+        }
+    }
+
+    /// Allocates the storage (`cap²`) if it is not yet: once, before the first active-set
+    /// loop that can add a column (a solve whose unconstrained point is feasible needs none).
+    pub(super) fn reserve(&mut self) {
+        if self.l.is_empty() {
+            self.l = vec![0.0; self.cap * self.cap];
+            self.v = vec![0.0; self.cap];
         }
     }
 
@@ -184,6 +195,7 @@ mod tests {
             })
             .collect();
         let mut f = GramFactor::new(6);
+        f.reserve();
         load(&mut f, &cols);
         check_solve(&f, &cols);
         f.remove(1);
@@ -205,6 +217,7 @@ mod tests {
             vec![1.0, 0.0, 3.0, 1.0],
         ];
         let mut f = GramFactor::new(4);
+        f.reserve();
         load(&mut f, &cols);
         // Appending a row w to every column adds wwᵀ to the Gram matrix.
         let w = [0.7, -1.2, 0.4];
@@ -226,6 +239,7 @@ mod tests {
     fn dependent_column_is_refused() {
         let cols = vec![vec![1.0, 0.0, 1.0], vec![0.0, 1.0, 1.0]];
         let mut f = GramFactor::new(3);
+        f.reserve();
         load(&mut f, &cols);
         let dep = [2.0, -1.0, 1.0];
         let mut c: Vec<f64> = cols

@@ -141,10 +141,12 @@ impl ActiveSet {
     /// Loads the candidates `start` (skipping disallowed and dependent ones) and makes the
     /// point feasible: the least-squares coefficients, with the non-positive ones dropped
     /// until none is left. Counts the changes relative to the previous passive set size.
-    pub(super) fn load(&mut self, ldp: &mut Ldp, start: &[usize]) {
+    /// `M` must be formed if `start` holds an allowed candidate.
+    pub(super) fn load(&mut self, ldp: &Ldp, start: &[usize]) {
         self.clear();
         if start.iter().any(|&k| ldp.allowed[k]) {
-            ldp.form();
+            debug_assert!(ldp.formed);
+            self.gram.reserve();
         }
         for &k in start {
             if ldp.allowed[k] && !self.in_set[k] {
@@ -159,7 +161,7 @@ impl ActiveSet {
     /// two rank-1 modifications of the factor, O(len²) instead of a rebuild. A downdate
     /// that fails, or a passive set that is no longer the current one, falls back to
     /// [`Self::load`].
-    pub(super) fn shift(&mut self, ldp: &mut Ldp, start: &[usize]) {
+    pub(super) fn shift(&mut self, ldp: &Ldp, start: &[usize]) {
         let len = self.set.len();
         if self.set[..] != *start || len == 0 || self.set.iter().any(|&k| !ldp.allowed[k]) {
             self.load(ldp, start);
@@ -222,6 +224,9 @@ impl ActiveSet {
         deadline: Option<Instant>,
     ) -> Outcome {
         self.blocked.fill(false);
+        if ldp.formed {
+            self.gram.reserve();
+        }
         let mut releases = 0;
         loop {
             if self.changes >= max_changes {

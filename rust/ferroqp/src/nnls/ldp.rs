@@ -38,8 +38,7 @@ pub(super) struct Ldp {
     pub(super) m: usize,
     pub(super) box_var: Vec<usize>,
     pub(super) chol: DenseCholesky,
-    /// Columns `M_rᵀ/ν_r`, column-major `n × rows`, once [`Ldp::formed`]; the raw `G_rᵀ`
-    /// before.
+    /// Columns `M_rᵀ/ν_r`, column-major `n × rows`, once [`Ldp::formed`]; empty before.
     pub(super) mt: Vec<f64>,
     /// Whether `mt` holds `M` (see the module docs).
     pub(super) formed: bool,
@@ -85,32 +84,28 @@ impl Ldp {
     pub(super) fn new(problem: &Problem, box_var: Vec<usize>, chol: DenseCholesky) -> Self {
         let (n, m) = (problem.n(), problem.m());
         let rows = m + box_var.len();
-        let mut mt = Vec::with_capacity(n * rows);
+        let mut nonzero = vec![true; rows];
         match problem.a() {
-            // Row-major A is column-major Aᵀ: one copy, no zeroing first.
-            Matrix::Dense(a) => mt.extend_from_slice(a.data()),
+            Matrix::Dense(a) => {
+                for (r, nz) in nonzero[..m].iter_mut().enumerate() {
+                    *nz = a.row(r).iter().any(|&v| v != 0.0);
+                }
+            }
             Matrix::Sparse(a) => {
-                mt.resize(n * m, 0.0);
+                nonzero[..m].fill(false);
                 for j in 0..n {
                     for (r, v) in a.col(j) {
-                        mt[r * n + j] = v;
+                        nonzero[r] |= v != 0.0;
                     }
                 }
             }
         }
-        mt.resize(n * rows, 0.0);
-        for (k, &j) in box_var.iter().enumerate() {
-            mt[(m + k) * n + j] = 1.0;
-        }
-        let nonzero = (0..rows)
-            .map(|r| mt[r * n..(r + 1) * n].iter().any(|&v| v != 0.0))
-            .collect();
         let mut ldp = Self {
             n,
             m,
             box_var,
             chol,
-            mt,
+            mt: Vec::new(),
             formed: false,
             nonzero,
             nu: vec![0.0; rows],
@@ -129,14 +124,32 @@ impl Ldp {
         ldp
     }
 
-    /// Forms `Mᵀ = L⁻¹Gᵀ` in `mt` (which holds `Gᵀ`) and normalizes its columns, then the
-    /// LDP data for the current linear term. Allocates only for the box inversion, once per
-    /// setup.
-    pub(super) fn form(&mut self) {
+    /// Forms `Mᵀ = L⁻¹Gᵀ` in `mt` and normalizes its columns, then the LDP data for the
+    /// current linear term. Allocates `mt` (n × rows): once per setup, at the start of the
+    /// first subproblem that needs it.
+    pub(super) fn form(&mut self, problem: &Problem) {
         if self.formed {
             return;
         }
         let (n, m, rows) = (self.n, self.m, self.rows());
+        let mut mt = Vec::with_capacity(n * rows);
+        match problem.a() {
+            // Row-major A is column-major Aᵀ: one copy, no zeroing first.
+            Matrix::Dense(a) => mt.extend_from_slice(a.data()),
+            Matrix::Sparse(a) => {
+                mt.resize(n * m, 0.0);
+                for j in 0..n {
+                    for (r, v) in a.col(j) {
+                        mt[r * n + j] = v;
+                    }
+                }
+            }
+        }
+        mt.resize(n * rows, 0.0);
+        for (k, &j) in self.box_var.iter().enumerate() {
+            mt[(m + k) * n + j] = 1.0;
+        }
+        self.mt = mt;
         let mt = &mut self.mt;
         let chol = &self.chol;
         if m > 0 {
@@ -235,9 +248,9 @@ impl Ldp {
     /// O(1) terms of the normalized data).
     ///
     /// Before `M` is formed, the test is on `−Q⁻¹c` in the problem's units (one product
-    /// with `G`); if a row fails it, `M` is formed ([`Ldp::form`]), else nothing can enter
+    /// with A); if a row fails it, `M` is formed ([`Ldp::form`]), else nothing can enter
     /// and `d`, the thresholds and δ = 1 are left in those units.
-    pub(super) fn set_linear(&mut self, c: &[f64], tol: f64) {
+    pub(super) fn set_linear(&mut self, problem: &Problem, c: &[f64], tol: f64) {
         self.tol = tol;
         self.t.copy_from_slice(c);
         self.chol.solve_l(&mut self.t);
@@ -247,7 +260,11 @@ impl Ldp {
         }
         self.w.copy_from_slice(&self.t);
         self.chol.solve_lt(&mut self.w);
-        mat_t_vec(&self.mt, self.n, self.rows(), &self.w, &mut self.mtt);
+        let m = self.m;
+        problem.a_mul(&self.w, &mut self.mtt[..m]);
+        for (g, &j) in self.mtt[m..].iter_mut().zip(&self.box_var) {
+            *g = self.w[j];
+        }
         self.delta = 1.0;
         let mut violated = false;
         for k in 0..self.d.len() {
@@ -262,7 +279,7 @@ impl Ldp {
             }
         }
         if violated {
-            self.form();
+            self.form(problem);
         }
     }
 
@@ -312,6 +329,14 @@ impl Ldp {
 
     /// The QP point `z = L⁻ᵀ(u − t)` from the LDP point `u = −δ r_top / r_last`, in `x`.
     pub(super) fn primal(&mut self, r_top: &[f64], r_last: f64, x: &mut [f64]) {
+        if !self.formed {
+            // Nothing can have entered: u = 0 and z = −L⁻ᵀt, which set_linear computed (the
+            // same operations up to an exact sign).
+            for (x, w) in x.iter_mut().zip(&self.w) {
+                *x = -w;
+            }
+            return;
+        }
         let scale = -self.delta / r_last;
         for j in 0..self.n {
             x[j] = scale * r_top[j] - self.t[j];

@@ -868,8 +868,12 @@ impl QpMethod for Nnls {
             for j in 0..n {
                 self.c[j] = self.problem.q()[j] - self.eps * self.center[j];
             }
-            self.ldp.set_linear(&self.c, s.nnls_tol);
-            self.active.shift(&mut self.ldp, &self.start);
+            self.ldp.set_linear(&self.problem, &self.c, s.nnls_tol);
+            if self.start.iter().any(|&k| self.ldp.allowed[k]) {
+                // A warm start needs the columns of M even where −Q⁻¹c is feasible.
+                self.ldp.form(&self.problem);
+            }
+            self.active.shift(&self.ldp, &self.start);
             let budget = max_changes.saturating_sub(outer);
             // With an automatic ε, a subproblem gets a stall budget before ε is raised.
             let can_raise = s.nnls_eps == 0.0 && raises < MAX_EPS_RAISES;
@@ -889,8 +893,12 @@ impl QpMethod for Nnls {
             self.ldp
                 .primal(&self.active.r_top, self.active.r_last, &mut self.x);
             self.refine();
+            // Without M the point is −Q⁻¹c, which set_linear has just checked against every
+            // row at the (tighter) entering tolerance.
             let broken = self.x.iter().any(|v| !v.is_finite())
-                || (outcome == Outcome::Optimal && self.violation() > BROKEN_VIOLATION);
+                || (outcome == Outcome::Optimal
+                    && self.ldp.formed
+                    && self.violation() > BROKEN_VIOLATION);
             if can_raise && (stalled || broken) && self.raise_eps() {
                 // Restart the subproblem from the same centre and active set, better
                 // conditioned; the time is a setup's.
