@@ -137,6 +137,25 @@ def test_infeasible_certificate(seed):
     assert support < 0
 
 
+@pytest.mark.parametrize("seed", range(4))
+def test_solve_qp_one_call_path_matches_solve_problem(seed):
+    # float64 numpy input takes solve_qp's single call into the core (status and x only);
+    # the same QP as nested lists goes through the general conversion, and solve_problem
+    # through the full result. All three must give the same x, and None when infeasible.
+    rng = np.random.default_rng(seed)
+    qp = random_feasible_qp(rng, 12, 18, 3, True, bool(seed % 2))
+    args = (qp.P, qp.q, qp.G, qp.h, qp.A, qp.b, qp.lb, qp.ub)
+    x_fast = ferroqp.solve_qp(*args, solver="nnls", **TIGHT)
+    x_lists = ferroqp.solve_qp(*(a.tolist() for a in args), solver="nnls", **TIGHT)
+    sol = solve(qp)
+    assert sol.extras["status"] == "solved"
+    np.testing.assert_array_equal(x_fast, sol.x)
+    np.testing.assert_allclose(x_lists, sol.x, atol=1e-12 * (1 + np.abs(sol.x).max()))
+    G = np.vstack([qp.G, -qp.G[0]])
+    h = np.concatenate([qp.h, [-qp.h[0] - 1.0]])
+    assert ferroqp.solve_qp(qp.P, qp.q, G, h, solver="nnls", **TIGHT) is None
+
+
 @pytest.mark.parametrize("seed", range(8))
 def test_lp_with_bounded_feasible_set(seed):
     rng = np.random.default_rng(seed)

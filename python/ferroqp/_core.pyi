@@ -56,6 +56,21 @@ class CoreSolver:
         """A solver for a dense qpsolvers-form problem (float64 arrays, any strides),
         validated and stacked as ``[-inf; b] <= [G; A] x <= [h; b]`` in Rust; errors name
         the qpsolvers argument."""
+    @staticmethod
+    def dense_x(
+        method: str,
+        p: FloatArray,
+        q: FloatArray,
+        g: FloatArray | None,
+        h: FloatArray | None,
+        a: FloatArray | None,
+        b: FloatArray | None,
+        lb: FloatArray | None,
+        ub: FloatArray | None,
+        settings: dict[str, Any],
+    ) -> tuple[str, FloatArray]:
+        """``dense_qp`` then ``solve`` in one call, returning only ``(status, x)`` (the path
+        of ``solve_qp``)."""
     @property
     def n(self) -> int:
         """Number of variables."""

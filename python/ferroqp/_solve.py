@@ -137,10 +137,17 @@ def _fast_dense(P: Any, q: Any, G: Any, h: Any, A: Any, b: Any, lb: Any, ub: Any
 
 
 def _solve(
-    data: tuple[Any, ...], solver: str, initvals: Any, verbose: bool, settings: dict[str, Any]
+    data: tuple[Any, ...],
+    solver: str,
+    initvals: Any,
+    verbose: bool,
+    settings: dict[str, Any],
+    x_only: bool = False,
 ) -> tuple[dict[str, Any], int]:
     """Solve qpsolvers-form data ``(P, q, G, h, A, b, lb, ub)``: the core's result dict (with
-    ``"method"``, the method or methods that ran) and the number of inequality rows."""
+    ``"method"``, the method or methods that ran) and the number of inequality rows. With
+    ``x_only``, the dict may hold only ``"status"``, ``"x"`` and ``"method"`` (one call into
+    the core for a single-method dense solve without initial values)."""
     P, q, G, h, A, b, lb, ub = data
     settings = {**settings, "verbose": verbose}
     if (G is None) != (h is None):
@@ -150,7 +157,9 @@ def _solve(
     if solver != "auto":
         resolve_method(solver)  # validates the name
     budget = None
+    dense = None
     if _fast_dense(P, q, G, h, A, b, lb, ub):
+        dense = (P, q, G, h, A, b, lb, ub)
         n = q.shape[0]
         m_ineq = 0 if G is None else G.shape[0]
         if solver == "auto":
@@ -182,6 +191,9 @@ def _solve(
             raise problem_error("initvals", f"has length {x0.shape[0]}, expected n = {n}")
     if budget is not None:
         return _budgeted(make, settings, budget, x0), m_ineq
+    if x_only and dense is not None and x0 is None:
+        status, x = CoreSolver.dense_x(solver, *dense, settings)
+        return {"status": status, "x": x, "method": solver}, m_ineq
     core = make(solver, settings)
     if x0 is not None:
         core.warm_start(x0, None)
@@ -369,5 +381,5 @@ def solve_qp(
     InvalidSettingsError
         If ``solver`` or a setting is unknown or out of range.
     """
-    raw, _ = _solve((P, q, G, h, A, b, lb, ub), solver, initvals, verbose, settings)
+    raw, _ = _solve((P, q, G, h, A, b, lb, ub), solver, initvals, verbose, settings, x_only=True)
     return raw["x"] if raw["status"] in _HAS_SOLUTION else None

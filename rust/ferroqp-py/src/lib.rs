@@ -6,7 +6,7 @@ use ferroqp::{
     Certificate, CscMatrix, DenseMatrix, Error, Matrix, Method, PolishStatus, Problem,
     SettingValue, Settings, Solver, Triangle,
 };
-use numpy::{IntoPyArray, PyReadonlyArray1, PyReadonlyArray2};
+use numpy::{IntoPyArray, PyArray1, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
@@ -323,8 +323,8 @@ impl CoreSolver {
         if n == 0 {
             return Err(problem_err("P", "the problem has no variables (n = 0)"));
         }
-        // Each matrix is copied once into its DenseMatrix (zeroed storage, no scan) and
-        // checked for finiteness by one vectorized pass.
+        // Each matrix is copied once into its DenseMatrix (no zeroing first) and checked for
+        // finiteness by one vectorized pass.
         let p_arr = array2("P", p)?;
         let (pr, pc) = p_arr.as_array().dim();
         let mut p_data = Vec::with_capacity(pr * pc);
@@ -401,6 +401,30 @@ impl CoreSolver {
         Ok(Self {
             inner: inner.map_err(to_py)?,
         })
+    }
+
+    /// `dense_qp` and `solve` in one call, returning only `(status, x)`: the path of
+    /// `solve_qp`, which needs nothing else (no result dict, no multiplier arrays).
+    #[staticmethod]
+    #[pyo3(signature = (method, p, q, g, h, a, b, lb, ub, settings))]
+    #[allow(clippy::too_many_arguments)]
+    fn dense_x<'py>(
+        py: Python<'py>,
+        method: &str,
+        p: &Bound<'_, PyAny>,
+        q: &Bound<'_, PyAny>,
+        g: Option<&Bound<'_, PyAny>>,
+        h: Option<&Bound<'_, PyAny>>,
+        a: Option<&Bound<'_, PyAny>>,
+        b: Option<&Bound<'_, PyAny>>,
+        lb: Option<&Bound<'_, PyAny>>,
+        ub: Option<&Bound<'_, PyAny>>,
+        settings: &Bound<'_, PyDict>,
+    ) -> PyResult<(&'static str, Bound<'py, PyArray1<f64>>)> {
+        let mut core = Self::dense_qp(py, method, p, q, g, h, a, b, lb, ub, settings)?;
+        let inner = &mut core.inner;
+        let sol = py.detach(|| guarded(|| inner.solve()))?;
+        Ok((sol.status.as_str(), sol.x.into_pyarray(py)))
     }
 
     #[getter]
