@@ -63,7 +63,7 @@ pub(super) struct Ldp {
     pub(super) t: Vec<f64>,
     /// `M_r t / ν_r` per row (work vector of `set_linear`).
     mtt: Vec<f64>,
-    /// `L⁻ᵀt = Q⁻¹c` (work vector of `set_linear`).
+    /// `L⁻ᵀt = Q⁻¹c` from `set_linear` while `M` is not formed (then `−w` is the point).
     w: Vec<f64>,
     /// The entering tolerance of the last `set_linear`.
     tol: f64,
