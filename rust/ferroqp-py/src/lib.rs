@@ -6,7 +6,7 @@ use ferroqp::{
     Certificate, CscMatrix, DenseMatrix, Error, Matrix, Method, PolishStatus, Problem,
     SettingValue, Settings, Solver, Triangle,
 };
-use numpy::{IntoPyArray, PyReadonlyArray1, PyReadonlyArray2};
+use numpy::{IntoPyArray, PyArray1, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
@@ -141,28 +141,15 @@ fn array2<'py>(arg: &'static str, obj: &Bound<'py, PyAny>) -> PyResult<PyReadonl
 }
 
 /// Copies `arr` into `out` in row-major order, whatever its strides.
-fn copy_rows(arr: &PyReadonlyArray2<'_, f64>, out: &mut [f64]) {
+/// Appends the entries of `arr` in row-major order to `out` (no zeroing pass first).
+fn extend_rows(arr: &PyReadonlyArray2<'_, f64>, out: &mut Vec<f64>) {
     // ndarray's `as_slice` is Some for row-major (standard) layout only; numpy's
     // `PyReadonlyArray::as_slice` would also hand out a Fortran-ordered buffer as is.
     let view = arr.as_array();
     match view.as_slice() {
-        Some(s) => out.copy_from_slice(s),
-        None => out.iter_mut().zip(view.iter()).for_each(|(o, v)| *o = *v),
+        Some(s) => out.extend_from_slice(s),
+        None => out.extend(view.iter().copied()),
     }
-}
-
-/// True if every entry is finite: `x·0` is NaN exactly for ±inf and NaN, and sixteen
-/// independent sums of it vectorize (a short-circuiting scan does not).
-fn all_finite(v: &[f64]) -> bool {
-    let mut acc = [0.0f64; 16];
-    let mut chunks = v.chunks_exact(16);
-    for c in &mut chunks {
-        for (a, x) in acc.iter_mut().zip(c) {
-            *a += x * 0.0;
-        }
-    }
-    let tail: f64 = chunks.remainder().iter().map(|x| x * 0.0).sum();
-    acc.iter().sum::<f64>() + tail == 0.0
 }
 
 /// Checks the right-hand side of a qpsolvers-form block of `rows` rows.
@@ -336,15 +323,15 @@ impl CoreSolver {
         if n == 0 {
             return Err(problem_err("P", "the problem has no variables (n = 0)"));
         }
-        // Each matrix is copied once into its DenseMatrix (zeroed storage, no scan) and
-        // checked for finiteness by one vectorized pass.
+        // Each matrix is copied once into its DenseMatrix (no zeroing first) and checked for
+        // finiteness by one vectorized pass.
         let p_arr = array2("P", p)?;
         let (pr, pc) = p_arr.as_array().dim();
-        let mut p = DenseMatrix::zeros(pr, pc);
-        copy_rows(&p_arr, p.data_mut());
-        if !all_finite(p.data()) {
-            return Err(problem_err("P", "contains NaN or infinite entries"));
-        }
+        let mut p_data = Vec::with_capacity(pr * pc);
+        extend_rows(&p_arr, &mut p_data);
+        // The length is right by construction: the only error left is a non-finite entry.
+        let p = DenseMatrix::new("P", pr, pc, p_data)
+            .map_err(|_| problem_err("P", "contains NaN or infinite entries"))?;
         // [G; A] in one matrix; an error names the block it is in.
         let (g, a) = (g.filter(|o| !o.is_none()), a.filter(|o| !o.is_none()));
         let blocks = [("G", "h", g, false), ("A", "b", a, true)];
@@ -374,14 +361,10 @@ impl CoreSolver {
         let mut l = Vec::with_capacity(m);
         let mut u = Vec::with_capacity(m);
         let constraints = if m > 0 {
-            let mut stacked = DenseMatrix::zeros(m, n);
+            let mut stacked = Vec::with_capacity(m * n);
             let mut start = 0;
-            for (name, arr, r, rhs, equality) in &arrays {
-                let block = &mut stacked.data_mut()[start * n..(start + r) * n];
-                copy_rows(arr, block);
-                if !all_finite(block) {
-                    return Err(problem_err(name, "contains NaN or infinite entries"));
-                }
+            for (_, arr, r, rhs, equality) in &arrays {
+                extend_rows(arr, &mut stacked);
                 if *equality {
                     l.extend_from_slice(rhs);
                 } else {
@@ -390,6 +373,16 @@ impl CoreSolver {
                 u.extend_from_slice(rhs);
                 start += r;
             }
+            // One finiteness pass over the stack; on failure, the block it failed in.
+            let stacked = DenseMatrix::new("A", m, n, stacked).map_err(|e| {
+                arrays
+                    .iter()
+                    .find(|(_, arr, ..)| !arr.as_array().iter().all(|v| v.is_finite()))
+                    .map_or_else(
+                        || to_py(e),
+                        |(name, ..)| problem_err(name, "contains NaN or infinite entries"),
+                    )
+            })?;
             Some(stacked)
         } else {
             None
@@ -408,6 +401,30 @@ impl CoreSolver {
         Ok(Self {
             inner: inner.map_err(to_py)?,
         })
+    }
+
+    /// `dense_qp` and `solve` in one call, returning only `(status, x)`: the path of
+    /// `solve_qp`, which needs nothing else (no result dict, no multiplier arrays).
+    #[staticmethod]
+    #[pyo3(signature = (method, p, q, g, h, a, b, lb, ub, settings))]
+    #[allow(clippy::too_many_arguments)]
+    fn dense_x<'py>(
+        py: Python<'py>,
+        method: &str,
+        p: &Bound<'_, PyAny>,
+        q: &Bound<'_, PyAny>,
+        g: Option<&Bound<'_, PyAny>>,
+        h: Option<&Bound<'_, PyAny>>,
+        a: Option<&Bound<'_, PyAny>>,
+        b: Option<&Bound<'_, PyAny>>,
+        lb: Option<&Bound<'_, PyAny>>,
+        ub: Option<&Bound<'_, PyAny>>,
+        settings: &Bound<'_, PyDict>,
+    ) -> PyResult<(&'static str, Bound<'py, PyArray1<f64>>)> {
+        let mut core = Self::dense_qp(py, method, p, q, g, h, a, b, lb, ub, settings)?;
+        let inner = &mut core.inner;
+        let sol = py.detach(|| guarded(|| inner.solve()))?;
+        Ok((sol.status.as_str(), sol.x.into_pyarray(py)))
     }
 
     #[getter]

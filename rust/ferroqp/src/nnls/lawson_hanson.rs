@@ -141,8 +141,13 @@ impl ActiveSet {
     /// Loads the candidates `start` (skipping disallowed and dependent ones) and makes the
     /// point feasible: the least-squares coefficients, with the non-positive ones dropped
     /// until none is left. Counts the changes relative to the previous passive set size.
+    /// `M` must be formed if `start` holds an allowed candidate.
     pub(super) fn load(&mut self, ldp: &Ldp, start: &[usize]) {
         self.clear();
+        if start.iter().any(|&k| ldp.allowed[k]) {
+            debug_assert!(ldp.formed);
+            self.gram.reserve();
+        }
         for &k in start {
             if ldp.allowed[k] && !self.in_set[k] {
                 self.push(ldp, k);
@@ -219,6 +224,9 @@ impl ActiveSet {
         deadline: Option<Instant>,
     ) -> Outcome {
         self.blocked.fill(false);
+        if ldp.formed {
+            self.gram.reserve();
+        }
         let mut releases = 0;
         loop {
             if self.changes >= max_changes {

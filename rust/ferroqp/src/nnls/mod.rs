@@ -80,8 +80,9 @@ const AUTO_CHANGES_PER_ROW: usize = 50;
 /// the last polished point violates.
 const POLISH_ROUNDS: usize = 4;
 
-/// A set-up NNLS solver: `P + εI` factored and `M` formed once. Vector updates (q, bounds)
-/// cost nothing at update time; matrix updates redo the setup.
+/// A set-up NNLS solver: `P + εI` factored once, and `M` formed once, by the first solve
+/// that needs it ([`ldp`]). Vector updates (q, bounds) cost nothing at update time; matrix
+/// updates redo the setup.
 pub struct Nnls {
     problem: Problem,
     settings: Settings,
@@ -273,7 +274,7 @@ impl Nnls {
     /// drops such rows).
     fn zero_row_certificate(&self) -> Option<Certificate> {
         let (n, m) = (self.problem.n(), self.problem.m());
-        (0..m).filter(|&r| self.ldp.nu[r] == 0.0).find_map(|r| {
+        (0..m).filter(|&r| !self.ldp.nonzero[r]).find_map(|r| {
             let (l, u) = (self.problem.l()[r], self.problem.u()[r]);
             let side = if u < 0.0 {
                 1.0
@@ -462,7 +463,8 @@ impl Nnls {
     /// may hold at its exact solution: the refinement step can push them out by its own
     /// rounding); each later one drops the rows whose multipliers came out of the wrong sign
     /// or adds the rows the polished point violates, up to `POLISH_ROUNDS`. Kept if the
-    /// result meets the tolerances or is no worse in residuals and gap. Allocates, but only
+    /// result meets the tolerances or is no worse in residuals (one within its tolerance
+    /// counts as no worse) and gap. Allocates, but only
     /// runs for a solve that would otherwise end inaccurate.
     fn polish(&mut self, sol: &mut Solution, gap: f64) -> PolishStatus {
         let pr = &self.problem;
@@ -576,11 +578,12 @@ impl Nnls {
             ..sol.clone()
         };
         let cand_gap = self.grade(&mut cand, &meas, None);
-        // Short of the tolerances, a point no worse in any measure (within a tenth of the
-        // absolute tolerance) is still the better answer.
+        // Short of the tolerances, a point no worse in any measure is still the better
+        // answer; a residual within its tolerance counts as no worse than a smaller one
+        // (QGROW15: primal 2.6e-10 → 3.5e-10 against 1e-9 while the gap falls 60-fold).
         let slack = 0.1 * s.eps_abs;
-        let no_worse = cand.prim_res <= sol.prim_res.max(slack)
-            && cand.dual_res <= sol.dual_res.max(slack)
+        let no_worse = cand.prim_res <= sol.prim_res.max(meas.eps_prim(s))
+            && cand.dual_res <= sol.dual_res.max(meas.eps_dual(s))
             && cand_gap <= gap.max(slack);
         if cand.status != Status::Solved && !no_worse {
             return PolishStatus::Failed;
@@ -865,7 +868,11 @@ impl QpMethod for Nnls {
             for j in 0..n {
                 self.c[j] = self.problem.q()[j] - self.eps * self.center[j];
             }
-            self.ldp.set_linear(&self.c, s.nnls_tol);
+            self.ldp.set_linear(&self.problem, &self.c, s.nnls_tol);
+            if self.start.iter().any(|&k| self.ldp.allowed[k]) {
+                // A warm start needs the columns of M even where −Q⁻¹c is feasible.
+                self.ldp.form(&self.problem);
+            }
             self.active.shift(&self.ldp, &self.start);
             let budget = max_changes.saturating_sub(outer);
             // With an automatic ε, a subproblem gets a stall budget before ε is raised.
@@ -886,8 +893,12 @@ impl QpMethod for Nnls {
             self.ldp
                 .primal(&self.active.r_top, self.active.r_last, &mut self.x);
             self.refine();
+            // Without M the point is −Q⁻¹c, which set_linear has just checked against every
+            // row at the (tighter) entering tolerance.
             let broken = self.x.iter().any(|v| !v.is_finite())
-                || (outcome == Outcome::Optimal && self.violation() > BROKEN_VIOLATION);
+                || (outcome == Outcome::Optimal
+                    && self.ldp.formed
+                    && self.violation() > BROKEN_VIOLATION);
             if can_raise && (stalled || broken) && self.raise_eps() {
                 // Restart the subproblem from the same centre and active set, better
                 // conditioned; the time is a setup's.
