@@ -322,3 +322,33 @@ def test_auto_second_tier_reports_infeasibility_as_a_status(rng):
     assert sol.extras["status"] == "primal_infeasible" and not sol.found
     assert sol.extras["method"] in ("nnls", "nnls+admm")
     assert ferroqp.solve_qp(qp.P, qp.q, G, h, lb=qp.lb, ub=qp.ub) is None
+
+
+@pytest.mark.parametrize("n", [40, 120])
+def test_banded_cost_and_matrix_updates_match_clarabel(n):
+    # A tridiagonal P (IS-MPC's ZMP-difference cost): at n = 120 NNLS forms M by banded
+    # solves, at n = 40 by the dense one. Each new A keeps the factor of P (warm-started
+    # Solver.update) and must give what a fresh solve and Clarabel give, to 1e-9.
+    rng = np.random.default_rng(n)
+    P = 2.0 * np.eye(n) - np.eye(n, k=1) - np.eye(n, k=-1) + 0.01 * np.eye(n)
+    q = rng.standard_normal(n)
+    m = n // 2
+    x0 = rng.standard_normal(n)
+    G = rng.standard_normal((m, n)) * (rng.random((m, n)) < 0.1)
+    h = G @ x0 + rng.random(m)
+    opts = {"eps_abs": 1e-10, "eps_rel": 0.0}
+    solver = ferroqp.Solver(P, q, G, -np.inf * np.ones(m), h, method="nnls", **opts)
+    for step in range(3):
+        if step:
+            G = G + 0.3 * rng.standard_normal((m, n)) * (G != 0)
+            h = G @ x0 + rng.random(m)
+            solver.update(A=G, u=h)
+        res = solver.solve()
+        assert res.status == "solved"
+        qp = QP(P, q, G, h)
+        sol = ferroqp.solve_problem(ferroqp.Problem(P, q, G, h), solver="nnls", **opts)
+        ref = clarabel_reference(qp)
+        np.testing.assert_allclose(res.x, ref.x, atol=1e-8)
+        np.testing.assert_allclose(res.x, sol.x, atol=1e-9)
+        kkt = kkt_residuals(qp, sol.x, sol.y, sol.z, sol.z_box)
+        assert max(kkt["primal"], kkt["dual"], kkt["compl"]) <= 1e-9

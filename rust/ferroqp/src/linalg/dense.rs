@@ -59,6 +59,46 @@ impl DenseCholesky {
         self.l.as_ref()
     }
 
+    /// The lower bandwidth of `L` after [`Self::factor`]: the largest `i − j` with
+    /// `L[i, j] ≠ 0`.
+    pub fn lower_bandwidth(&self) -> usize {
+        let n = self.dim();
+        (0..n)
+            .map(|j| {
+                let col = &self.l.col_as_slice(j)[j..];
+                col.iter().rposition(|&v| v != 0.0).unwrap_or(0)
+            })
+            .max()
+            .unwrap_or(0)
+    }
+
+    /// Solves `L X = B` in place for `L` of lower bandwidth `bw` (see
+    /// [`Self::lower_bandwidth`]) and `B` column-major `n × k`: about `2·n·bw` flops per
+    /// column against the `n²` of a dense solve, from the columns' first nonzero row on.
+    /// Eight columns at a time, so that their recurrences overlap in the pipeline.
+    pub fn solve_l_banded(&self, bw: usize, b: &mut [f64]) {
+        let n = self.dim();
+        for block in b.chunks_mut(8 * n) {
+            let first = block
+                .chunks_exact(n)
+                .filter_map(|c| c.iter().position(|&v| v != 0.0))
+                .min();
+            let Some(first) = first else { continue };
+            for j in first..n {
+                let col = self.l.col_as_slice(j);
+                let inv = 1.0 / col[j];
+                let end = n.min(j + bw + 1);
+                for x in block.chunks_exact_mut(n) {
+                    let xj = x[j] * inv;
+                    x[j] = xj;
+                    for (xi, &lij) in x[j + 1..end].iter_mut().zip(&col[j + 1..end]) {
+                        *xi -= lij * xj;
+                    }
+                }
+            }
+        }
+    }
+
     /// Factors the matrix last written through [`Self::matrix_mut`], in place.
     pub fn factor(&mut self) -> Result<(), NotPositiveDefinite> {
         let stack = MemStack::new(&mut self.buf);
@@ -126,6 +166,46 @@ mod tests {
         for (a, e) in b.iter().zip(&x) {
             assert!((a - e).abs() < 1e-12);
         }
+    }
+
+    #[test]
+    fn banded_solve_matches_the_dense_one() {
+        // A pentadiagonal SPD matrix: L has bandwidth 2; right-hand sides with leading zeros.
+        let n = 40;
+        let mut c = DenseCholesky::new(n);
+        for i in 0..n {
+            c.matrix_mut()[(i, i)] = 6.0 + (i % 3) as f64;
+            for (d, v) in [(1, -2.0), (2, 0.5)] {
+                if i >= d {
+                    c.matrix_mut()[(i, i - d)] = v;
+                    c.matrix_mut()[(i - d, i)] = v;
+                }
+            }
+        }
+        c.factor().unwrap();
+        assert_eq!(c.lower_bandwidth(), 2);
+        for first in [0, 7, 39] {
+            let b: Vec<f64> = (0..n)
+                .map(|i| {
+                    if i < first {
+                        0.0
+                    } else {
+                        (i as f64).sin() + 1.5
+                    }
+                })
+                .collect();
+            let mut banded = b.clone();
+            c.solve_l_banded(2, &mut banded);
+            let mut dense = b.clone();
+            let rhs = MatMut::from_column_major_slice_mut(&mut dense, n, 1);
+            faer::linalg::triangular_solve::solve_lower_triangular_in_place(c.l(), rhs, Par::Seq);
+            for (a, e) in banded.iter().zip(&dense) {
+                assert!((a - e).abs() <= 1e-14 * (1.0 + e.abs()), "{a} vs {e}");
+            }
+        }
+        let mut zero = vec![0.0; n];
+        c.solve_l_banded(2, &mut zero);
+        assert!(zero.iter().all(|&v| v == 0.0));
     }
 
     #[test]

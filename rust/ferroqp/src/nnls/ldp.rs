@@ -30,6 +30,14 @@ use faer::{Mat, MatMut, Par};
 /// 19.9 µs of setup at n = 50, box-only QPs), level at 200–400.
 const INVERT_MIN_N: usize = 128;
 
+/// `M` is formed by banded solves when `L`'s lower bandwidth `b` is at least 1 and
+/// `BAND_FACTOR·(b + 1) ≤ n`: IS-MPC's ZMP-difference cost has `b = 1` (form 0.9 → 0.2 ms
+/// at n = 332). The margin keeps the dense blocked solve, faster per flop, wherever the band
+/// saves less, and with it the rounding the Maros–Meszaros results at 1e-9 rest on (a
+/// factor of 8 took QGROW7, b = 29 at n = 301, to a gap of 7e-9). A diagonal `L` keeps the
+/// dense solve as well.
+const BAND_FACTOR: usize = 32;
+
 /// Floor of the entering thresholds, relative to the normalized data.
 const WEIGHT_ROUNDING: f64 = 1e-13;
 
@@ -38,6 +46,8 @@ pub(super) struct Ldp {
     pub(super) m: usize,
     pub(super) box_var: Vec<usize>,
     pub(super) chol: DenseCholesky,
+    /// `L`'s lower bandwidth when `M` is formed by banded solves (see [`BAND_FACTOR`]).
+    band: Option<usize>,
     /// Columns `M_rᵀ/ν_r`, column-major `n × rows`, once [`Ldp::formed`]; empty before.
     pub(super) mt: Vec<f64>,
     /// Whether `mt` holds `M` (see the module docs).
@@ -100,11 +110,14 @@ impl Ldp {
                 }
             }
         }
+        let bw = chol.lower_bandwidth();
+        let band = (bw >= 1 && BAND_FACTOR * (bw + 1) <= n).then_some(bw);
         let mut ldp = Self {
             n,
             m,
             box_var,
             chol,
+            band,
             mt: Vec::new(),
             formed: false,
             nonzero,
@@ -152,37 +165,42 @@ impl Ldp {
         self.mt = mt;
         let mt = &mut self.mt;
         let chol = &self.chol;
-        if m > 0 {
-            let rhs = MatMut::from_column_major_slice_mut(&mut mt[..n * m], n, m);
-            faer::linalg::triangular_solve::solve_lower_triangular_in_place(
-                chol.l(),
-                rhs,
-                Par::Seq,
-            );
-        }
-        let nb = self.box_var.len();
-        if 3 * nb >= n && n > INVERT_MIN_N {
-            // Box rows are unit vectors, so their columns are columns of L⁻¹: one triangular
-            // inversion (n³/6 flops) instead of a solve per box (n² each).
-            let mut inv = Mat::<f64>::zeros(n, n);
-            faer::linalg::triangular_inverse::invert_lower_triangular(
-                inv.as_mut(),
-                chol.l(),
-                Par::Seq,
-            );
-            for (k, &j) in self.box_var.iter().enumerate() {
-                let col = &mut mt[(m + k) * n..(m + k + 1) * n];
-                for (i, c) in col.iter_mut().enumerate().skip(j) {
-                    *c = inv[(i, j)];
-                }
+        if let Some(bw) = self.band {
+            // Every column alike: the rows of G and the boxes' unit vectors.
+            chol.solve_l_banded(bw, mt);
+        } else {
+            if m > 0 {
+                let rhs = MatMut::from_column_major_slice_mut(&mut mt[..n * m], n, m);
+                faer::linalg::triangular_solve::solve_lower_triangular_in_place(
+                    chol.l(),
+                    rhs,
+                    Par::Seq,
+                );
             }
-        } else if nb > 0 {
-            let rhs = MatMut::from_column_major_slice_mut(&mut mt[n * m..], n, nb);
-            faer::linalg::triangular_solve::solve_lower_triangular_in_place(
-                chol.l(),
-                rhs,
-                Par::Seq,
-            );
+            let nb = self.box_var.len();
+            if 3 * nb >= n && n > INVERT_MIN_N {
+                // Box rows are unit vectors, so their columns are columns of L⁻¹: one triangular
+                // inversion (n³/6 flops) instead of a solve per box (n² each).
+                let mut inv = Mat::<f64>::zeros(n, n);
+                faer::linalg::triangular_inverse::invert_lower_triangular(
+                    inv.as_mut(),
+                    chol.l(),
+                    Par::Seq,
+                );
+                for (k, &j) in self.box_var.iter().enumerate() {
+                    let col = &mut mt[(m + k) * n..(m + k + 1) * n];
+                    for (i, c) in col.iter_mut().enumerate().skip(j) {
+                        *c = inv[(i, j)];
+                    }
+                }
+            } else if nb > 0 {
+                let rhs = MatMut::from_column_major_slice_mut(&mut mt[n * m..], n, nb);
+                faer::linalg::triangular_solve::solve_lower_triangular_in_place(
+                    chol.l(),
+                    rhs,
+                    Par::Seq,
+                );
+            }
         }
         for r in 0..rows {
             let col = &mut mt[r * n..(r + 1) * n];

@@ -797,10 +797,18 @@ impl QpMethod for Nnls {
         self.rebuild()
     }
 
-    /// New values for A: re-forms M.
+    /// New values for A: the least-distance data are redone (M is formed again when a row
+    /// is next needed), the factor of `P + εI` is kept.
     fn update_a(&mut self, a: Matrix) -> Result<()> {
         self.problem.set_a(a)?;
-        self.rebuild()
+        let start = Instant::now();
+        let chol = std::mem::replace(&mut self.ldp.chol, DenseCholesky::new(0));
+        let box_var = std::mem::take(&mut self.ldp.box_var);
+        self.ldp = Ldp::new(&self.problem, box_var, chol);
+        // The Gram factor belongs to the old M; the warm-start set and centre stay.
+        self.active.clear();
+        self.setup_time = start.elapsed().as_secs_f64();
+        Ok(())
     }
 
     /// Warm start: `x` becomes the first proximal centre and, with `y` (duals of the rows of
