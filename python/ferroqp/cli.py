@@ -135,8 +135,9 @@ def build_parser() -> argparse.ArgumentParser:
     walk.add_argument(
         "--qp-method",
         choices=("admm", "nnls", "gpad"),
-        default="nnls",
-        help="ferroqp method for the gait QP (nnls)",
+        default=None,
+        help="ferroqp method for the gait QP (default: nnls, or admm when turning or with "
+        "--auto-footsteps, where its constraint matrix changes every tick)",
     )
     walk.add_argument(
         "--state-feedback",

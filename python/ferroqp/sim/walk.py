@@ -114,9 +114,13 @@ class WalkConfig:
     state, as much as its stability constraint can hold, see :class:`_Generator`) and 0 for
     preview control (Kajita's controller runs on its own cart-table state; from the measured
     state it falls within 0.2 s)."""
-    qp_method: str = "nnls"
-    """ferroqp method for the gait QP: NNLS, whose warm-started active set takes 150–180 µs
-    median per tick from the measured state against ADMM's 180–380 µs (benches/walk_runs.py)."""
+    qp_method: str | None = None
+    """ferroqp method for the gait QP; None: NNLS while its constraint matrix stays fixed
+    (straight or sideways on fixed footsteps), ADMM when it changes every tick (turning
+    rotates the ZMP boxes, footstep variables move their weights). Measured per tick from
+    the measured state, update + solve median: 167 µs NNLS against 200 µs ADMM on the
+    defaults; turning 593 against 336, automatic footsteps 655 against 547 (NNLS forms its
+    least-distance matrix again for each new matrix, ADMM refactors its KKT matrix)."""
     step_feedback: float = 1.0
     """With ``auto_footsteps``: gain from the measured capture-point error (measured minus
     planned DCM, beyond a 1 cm dead band) to the offset of the candidate footsteps, so the
@@ -260,7 +264,7 @@ class _Generator:
                 auto_footsteps=cfg.auto_footsteps,
                 margin=SOLE_MARGIN,
                 zmp_weight=CENTRING_WEIGHT if cfg.state_feedback > 0 else 0.0,
-                method=cfg.qp_method,
+                method=cfg.qp_method or ("admm" if cfg.auto_footsteps or cfg.turn else "nnls"),
             )
         else:
             self.preview = PreviewController(cfg.com_height, cfg.delta)
