@@ -33,7 +33,15 @@ pub(super) struct Equalities {
 /// `t ← (I − Q Qᵀ) t`, with `c` (length = columns of Q) as scratch.
 pub(super) fn project(q: &Mat<f64>, t: &mut [f64], c: &mut [f64]) {
     for (j, cj) in c.iter_mut().enumerate() {
-        *cj = dot(q.col_as_slice(j), t);
+        // A plain sum, not `dot`'s four accumulators: with those, GPAD on Maros–Meszaros
+        // DUALC5 at 1e-9 runs out of its 4000 iterations instead of solving in 784 (a second
+        // projection pass does not help: it is rounding, not lost orthogonality).
+        *cj = q
+            .col_as_slice(j)
+            .iter()
+            .zip(t.iter())
+            .map(|(x, y)| x * y)
+            .sum();
     }
     for (j, &cj) in c.iter().enumerate() {
         axpy(-cj, q.col_as_slice(j), t);
@@ -60,7 +68,7 @@ impl Equalities {
         let me = rows.len();
         let mut q = Mat::<f64>::zeros(n, me);
         gather_rows_t(a, &rows, q.as_mut());
-        solve_lower_triangular_in_place(chol.factor_l(), q.as_mut(), Par::Seq);
+        solve_lower_triangular_in_place(chol.l(), q.as_mut(), Par::Seq);
         let mut r = Mat::<f64>::zeros(me, me);
         let mut w = vec![0.0; n];
         for k in 0..me {

@@ -200,7 +200,7 @@ fn factor_p(problem: &Problem, chol: &mut DenseCholesky) -> std::result::Result<
             Err(e) => Unusable::NotConvex(e),
         });
     }
-    let l = chol.factor_l();
+    let l = chol.l();
     let min_pivot = (0..n)
         .map(|i| l[(i, i)] * l[(i, i)])
         .fold(f64::INFINITY, f64::min);

@@ -147,7 +147,7 @@ impl DualOp {
         for (k, &j) in box_vars.iter().enumerate() {
             mt[(j, m + k)] = 1.0;
         }
-        solve_lower_triangular_in_place(chol.factor_l(), mt.as_mut(), Par::Seq);
+        solve_lower_triangular_in_place(chol.l(), mt.as_mut(), Par::Seq);
         eq.project_cols(&mut mt);
         let norm: Vec<f64> = (0..mg)
             .map(|k| mt.col_as_slice(k).iter().map(|v| v * v).sum::<f64>().sqrt())

@@ -43,12 +43,6 @@ impl DenseCholesky {
         self.l.nrows()
     }
 
-    /// The factor `L` after a successful [`Self::factor`] (lower triangle; the strict upper
-    /// triangle holds stale input).
-    pub fn factor_l(&self) -> MatRef<'_, f64> {
-        self.l.as_ref()
-    }
-
     /// Storage for the matrix to factor; only the lower triangle is read.
     pub fn matrix_mut(&mut self) -> MatMut<'_, f64> {
         self.l.as_mut()
