@@ -244,6 +244,22 @@ fn method_and_settings(method: &str, settings: &Bound<'_, PyDict>) -> PyResult<(
     Ok((method, s))
 }
 
+impl CoreSolver {
+    /// The problem `make` builds and its solver, with the GIL released and a panic turned
+    /// into an exception.
+    fn build(
+        py: Python<'_>,
+        method: Method,
+        s: Settings,
+        make: impl FnOnce() -> ferroqp::Result<Problem> + Send,
+    ) -> PyResult<Self> {
+        let inner = py.detach(|| guarded(|| make().and_then(|pr| Solver::new(method, pr, s))))?;
+        Ok(Self {
+            inner: inner.map_err(to_py)?,
+        })
+    }
+}
+
 #[pymethods]
 impl CoreSolver {
     #[new]
@@ -275,25 +291,19 @@ impl CoreSolver {
             opt_vec("lb", lb)?,
             opt_vec("ub", ub)?,
         );
-        let inner = py.detach(|| {
-            guarded(|| -> ferroqp::Result<Solver> {
-                let mut pr = Problem::new(p, triangle(p_upper), q)?;
-                if let Some(a) = a {
-                    pr = pr.with_constraints(a, l, u)?;
-                } else if l.as_ref().is_some_and(|v| !v.is_empty())
-                    || u.as_ref().is_some_and(|v| !v.is_empty())
-                {
-                    return Err(Error::InvalidProblem {
-                        arg: "l",
-                        msg: "bounds l/u were given without a constraint matrix A".into(),
-                    });
-                }
-                pr = pr.with_bounds(lb, ub)?;
-                Solver::new(method, pr, s)
-            })
-        })?;
-        Ok(Self {
-            inner: inner.map_err(to_py)?,
+        Self::build(py, method, s, || {
+            let mut pr = Problem::new(p, triangle(p_upper), q)?;
+            if let Some(a) = a {
+                pr = pr.with_constraints(a, l, u)?;
+            } else if l.as_ref().is_some_and(|v| !v.is_empty())
+                || u.as_ref().is_some_and(|v| !v.is_empty())
+            {
+                return Err(Error::InvalidProblem {
+                    arg: "l",
+                    msg: "bounds l/u were given without a constraint matrix A".into(),
+                });
+            }
+            pr.with_bounds(lb, ub)
         })
     }
 
@@ -362,7 +372,6 @@ impl CoreSolver {
         let mut u = Vec::with_capacity(m);
         let constraints = if m > 0 {
             let mut stacked = Vec::with_capacity(m * n);
-            let mut start = 0;
             for (_, arr, r, rhs, equality) in &arrays {
                 extend_rows(arr, &mut stacked);
                 if *equality {
@@ -371,7 +380,6 @@ impl CoreSolver {
                     l.resize(l.len() + r, f64::NEG_INFINITY);
                 }
                 u.extend_from_slice(rhs);
-                start += r;
             }
             // One finiteness pass over the stack; on failure, the block it failed in.
             let stacked = DenseMatrix::new("A", m, n, stacked).map_err(|e| {
@@ -388,18 +396,12 @@ impl CoreSolver {
             None
         };
         let (lb, ub) = (opt_vec("lb", lb)?, opt_vec("ub", ub)?);
-        let inner = py.detach(|| {
-            guarded(|| -> ferroqp::Result<Solver> {
-                let mut pr = Problem::new(Matrix::Dense(p), Triangle::Full, q)?;
-                if let Some(a) = constraints {
-                    pr = pr.with_constraints(Matrix::Dense(a), Some(l), Some(u))?;
-                }
-                pr = pr.with_bounds(lb, ub)?;
-                Solver::new(method, pr, s)
-            })
-        })?;
-        Ok(Self {
-            inner: inner.map_err(to_py)?,
+        Self::build(py, method, s, || {
+            let mut pr = Problem::new(Matrix::Dense(p), Triangle::Full, q)?;
+            if let Some(a) = constraints {
+                pr = pr.with_constraints(Matrix::Dense(a), Some(l), Some(u))?;
+            }
+            pr.with_bounds(lb, ub)
         })
     }
 
