@@ -88,6 +88,25 @@ pub(super) fn sign(k: usize) -> f64 {
     }
 }
 
+/// `nonzero[r]`: row r of A has a nonzero entry.
+fn mark_nonzero(problem: &Problem, nonzero: &mut [bool]) {
+    match problem.a() {
+        Matrix::Dense(a) => {
+            for (r, nz) in nonzero.iter_mut().enumerate() {
+                *nz = a.row(r).iter().any(|&v| v != 0.0);
+            }
+        }
+        Matrix::Sparse(a) => {
+            nonzero.fill(false);
+            for j in 0..problem.n() {
+                for (r, v) in a.col(j) {
+                    nonzero[r] |= v != 0.0;
+                }
+            }
+        }
+    }
+}
+
 impl Ldp {
     /// The least-distance data for a factored `chol` (of `P + εI`), with `M` not formed
     /// yet ([`Ldp::form`]).
@@ -95,21 +114,7 @@ impl Ldp {
         let (n, m) = (problem.n(), problem.m());
         let rows = m + box_var.len();
         let mut nonzero = vec![true; rows];
-        match problem.a() {
-            Matrix::Dense(a) => {
-                for (r, nz) in nonzero[..m].iter_mut().enumerate() {
-                    *nz = a.row(r).iter().any(|&v| v != 0.0);
-                }
-            }
-            Matrix::Sparse(a) => {
-                nonzero[..m].fill(false);
-                for j in 0..n {
-                    for (r, v) in a.col(j) {
-                        nonzero[r] |= v != 0.0;
-                    }
-                }
-            }
-        }
+        mark_nonzero(problem, &mut nonzero[..m]);
         let bw = chol.lower_bandwidth();
         let band = (bw >= 1 && BAND_FACTOR * (bw + 1) <= n).then_some(bw);
         let mut ldp = Self {
@@ -137,15 +142,27 @@ impl Ldp {
         ldp
     }
 
+    /// New values of A (same shape): `M` is formed again when next needed, in the storage of
+    /// the old one; the factor of `P + εI` stays.
+    pub(super) fn set_matrix(&mut self, problem: &Problem) {
+        mark_nonzero(problem, &mut self.nonzero[..self.m]);
+        self.formed = false;
+        self.nu.fill(0.0);
+        self.delta = 1.0;
+        self.set_bounds_only(problem);
+    }
+
     /// Forms `Mᵀ = L⁻¹Gᵀ` in `mt` and normalizes its columns, then the LDP data for the
-    /// current linear term. Allocates `mt` (n × rows): once per setup, at the start of the
-    /// first subproblem that needs it.
+    /// current linear term. Allocates `mt` (n × rows) once, at the start of the first
+    /// subproblem that needs it; a new A reuses it.
     pub(super) fn form(&mut self, problem: &Problem) {
         if self.formed {
             return;
         }
         let (n, m, rows) = (self.n, self.m, self.rows());
-        let mut mt = Vec::with_capacity(n * rows);
+        let mut mt = std::mem::take(&mut self.mt);
+        mt.clear();
+        mt.reserve(n * rows);
         match problem.a() {
             // Row-major A is column-major Aᵀ: one copy, no zeroing first.
             Matrix::Dense(a) => mt.extend_from_slice(a.data()),

@@ -802,9 +802,7 @@ impl QpMethod for Nnls {
     fn update_a(&mut self, a: Matrix) -> Result<()> {
         self.problem.set_a(a)?;
         let start = Instant::now();
-        let chol = std::mem::replace(&mut self.ldp.chol, DenseCholesky::new(0));
-        let box_var = std::mem::take(&mut self.ldp.box_var);
-        self.ldp = Ldp::new(&self.problem, box_var, chol);
+        self.ldp.set_matrix(&self.problem);
         // The Gram factor belongs to the old M; the warm-start set and centre stay.
         self.active.clear();
         self.setup_time = start.elapsed().as_secs_f64();
