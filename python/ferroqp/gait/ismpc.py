@@ -320,16 +320,22 @@ class ISMPC:
     def _stability_rhs(self, x0: FloatArray, times: FloatArray) -> FloatArray:
         """Right-hand side b (per axis) of the stability constraint Σ_i s_i z_i = b over the
         ZMP samples z_1..z_C, from the state ``x0`` (shape (2, 3))."""
-        C, eta = self.C, self.eta
-        z0 = x0[:, 2]
-        rhs = x0[:, 0] + x0[:, 1] / eta - z0
-        if self.tail == "periodic":
-            rhs = rhs * (1 - math.exp(-C * eta * self.delta))
-        elif self.tail == "anticipative":
+        b = self._stability_linear(x0)
+        if self.tail == "anticipative":
+            C = self.C
             zref = region_centres(
                 self.plan, support_phase(self.plan, times[C - 1 : self.P]), self.foot
             )
-            rhs = rhs - self.w[C : self.P] @ (np.diff(zref, axis=0) / self.delta)
+            b = b - self.w[C : self.P] @ (np.diff(zref, axis=0) / self.delta)
+        return b
+
+    def _stability_linear(self, x0: FloatArray) -> FloatArray:
+        """The part of :meth:`_stability_rhs` linear in the state (all but the anticipative
+        tail's footstep term)."""
+        z0 = x0[:, 2]
+        rhs = x0[:, 0] + x0[:, 1] / self.eta - z0
+        if self.tail == "periodic":
+            rhs = rhs * (1 - math.exp(-self.C * self.eta * self.delta))
         # The z_0 term of the sum is constant: −w_0 z_0/δ moves to the right-hand side.
         return rhs + self.w[0] * z0 / self.delta
 
@@ -386,9 +392,8 @@ class ISMPC:
         if steps:
             reach = reach + np.abs(normals @ np.array(steps).T).sum(axis=1)
         reach = reach * (1.0 - shrink)
-        b0 = self._stability_rhs(base, times)
-        a = normals @ (b0 - centre)
-        e = normals @ (self._stability_rhs(target, times) - b0)
+        a = normals @ (self._stability_rhs(base, times) - centre)
+        e = normals @ self._stability_linear(target - base)
         if np.any(np.abs(a) > reach):
             return 0.0
         moving = np.abs(e) > 0
