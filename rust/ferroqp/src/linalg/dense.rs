@@ -5,6 +5,8 @@ use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::cholesky::llt::{factor, solve};
 use faer::{Conj, Mat, MatMut, MatRef, Par};
 
+use super::small;
+
 /// Below this dimension faer's threading costs more than it saves.
 const PARALLEL_MIN_DIM: usize = 384;
 
@@ -93,8 +95,38 @@ impl DenseCholesky {
         }
     }
 
+    /// The column-major storage of the matrix and its column stride.
+    fn storage(&self) -> (&[f64], usize) {
+        let n = self.dim();
+        let cs = self.l.col_stride() as usize;
+        let len = if n == 0 { 0 } else { cs * (n - 1) + n };
+        // SAFETY: a Mat owns col_stride × ncols entries from its (aligned, non-null) pointer.
+        (
+            unsafe { std::slice::from_raw_parts(self.l.as_ptr(), len) },
+            cs,
+        )
+    }
+
+    fn storage_mut(&mut self) -> (&mut [f64], usize) {
+        let n = self.dim();
+        let cs = self.l.col_stride() as usize;
+        let len = if n == 0 { 0 } else { cs * (n - 1) + n };
+        // SAFETY: as in `storage`, borrowed mutably through `self`.
+        (
+            unsafe { std::slice::from_raw_parts_mut(self.l.as_ptr_mut(), len) },
+            cs,
+        )
+    }
+
     /// Factors the matrix last written through [`Self::matrix_mut`], in place.
     pub fn factor(&mut self) -> Result<(), NotPositiveDefinite> {
+        let n = self.dim();
+        if n <= small::SMALL_DIM {
+            let (a, cs) = self.storage_mut();
+            return small::cholesky(a, n, cs)
+                .then_some(())
+                .ok_or(NotPositiveDefinite);
+        }
         let stack = MemStack::new(&mut self.buf);
         factor::cholesky_in_place(
             self.l.as_mut(),
@@ -110,6 +142,12 @@ impl DenseCholesky {
     /// Solves `L Lᵀ x = b` in place.
     pub fn solve(&mut self, b: &mut [f64]) {
         let n = self.dim();
+        if n <= small::SMALL_DIM {
+            let (l, cs) = self.storage();
+            small::solve_l(l, n, cs, b);
+            small::solve_lt(l, n, cs, b);
+            return;
+        }
         let rhs = MatMut::from_column_major_slice_mut(b, n, 1);
         let stack = MemStack::new(&mut self.buf);
         solve::solve_in_place_with_conj(self.l.as_ref(), Conj::No, rhs, self.par, stack);
@@ -118,6 +156,10 @@ impl DenseCholesky {
     /// Solves `Lᵀ x = b` in place (used to apply `L⁻ᵀ`).
     pub fn solve_lt(&mut self, b: &mut [f64]) {
         let n = self.dim();
+        if n <= small::SMALL_DIM {
+            let (l, cs) = self.storage();
+            return small::solve_lt(l, n, cs, b);
+        }
         let rhs = MatMut::from_column_major_slice_mut(b, n, 1);
         faer::linalg::triangular_solve::solve_upper_triangular_in_place(
             self.l.as_ref().transpose(),
@@ -129,6 +171,10 @@ impl DenseCholesky {
     /// Solves `L x = b` in place (used to apply `L⁻¹`).
     pub fn solve_l(&mut self, b: &mut [f64]) {
         let n = self.dim();
+        if n <= small::SMALL_DIM {
+            let (l, cs) = self.storage();
+            return small::solve_l(l, n, cs, b);
+        }
         let rhs = MatMut::from_column_major_slice_mut(b, n, 1);
         faer::linalg::triangular_solve::solve_lower_triangular_in_place(
             self.l.as_ref(),

@@ -2,6 +2,7 @@
 
 pub mod dense;
 pub mod ldl;
+mod small;
 
 pub use dense::DenseCholesky;
 pub use ldl::SparseLdl;

@@ -1,0 +1,271 @@
+//! Cholesky factorization and triangular solves for small dense matrices, in column-major
+//! storage with column stride `cs`. Below [`SMALL_DIM`] faer's blocked, recursive kernels
+//! spend more on dispatch and blocking than on arithmetic (its Cholesky of a 50 × 50 matrix
+//! took 5 µs, a quarter of a whole small NNLS solve); these plain loops vectorize over
+//! contiguous columns and are compiled twice, for baseline x86-64 and for AVX2 with FMA,
+//! with the choice made at run time.
+
+/// Largest dimension handled here (faer above it; measured in `DenseCholesky`'s tests and
+/// BENCHMARKS.md, "Small dense kernels").
+pub(crate) const SMALL_DIM: usize = 64;
+
+/// `a·b + c`, fused when the instruction exists (a call to libm's `fma` otherwise).
+#[inline(always)]
+fn madd<const FUSED: bool>(a: f64, b: f64, c: f64) -> f64 {
+    if FUSED {
+        a.mul_add(b, c)
+    } else {
+        a * b + c
+    }
+}
+
+/// Left-looking Cholesky of the lower triangle, in place: column `j` takes the updates of
+/// columns `k < j` eight or four at a time (one load and store of column `j` for each
+/// group), then is scaled. False if a pivot is not positive (or NaN).
+#[inline(always)]
+fn cholesky_kernel<const FUSED: bool>(a: &mut [f64], n: usize, cs: usize) -> bool {
+    for j in 0..n {
+        let (left, right) = a.split_at_mut(j * cs);
+        let cj = &mut right[j..n];
+        let col = |k: usize| &left[k * cs + j..k * cs + n];
+        let len = cj.len();
+        let mut k = 0;
+        // Eight columns at a time in two independent chains of four (equal lengths, so
+        // that the loop runs without bounds checks and vectorizes).
+        while k + 8 <= j {
+            let c: [&[f64]; 8] = std::array::from_fn(|t| &col(k + t)[..len]);
+            let w: [f64; 8] = std::array::from_fn(|t| -c[t][0]);
+            for i in 0..len {
+                let a = madd::<FUSED>(w[0], c[0][i], cj[i]);
+                let b = w[4] * c[4][i];
+                let a = madd::<FUSED>(w[1], c[1][i], a);
+                let b = madd::<FUSED>(w[5], c[5][i], b);
+                let a = madd::<FUSED>(w[2], c[2][i], a);
+                let b = madd::<FUSED>(w[6], c[6][i], b);
+                let a = madd::<FUSED>(w[3], c[3][i], a);
+                let b = madd::<FUSED>(w[7], c[7][i], b);
+                cj[i] = a + b;
+            }
+            k += 8;
+        }
+        while k + 4 <= j {
+            let c: [&[f64]; 4] = std::array::from_fn(|t| &col(k + t)[..len]);
+            let w: [f64; 4] = std::array::from_fn(|t| -c[t][0]);
+            for i in 0..len {
+                let v = madd::<FUSED>(w[0], c[0][i], cj[i]);
+                let v = madd::<FUSED>(w[1], c[1][i], v);
+                let v = madd::<FUSED>(w[2], c[2][i], v);
+                cj[i] = madd::<FUSED>(w[3], c[3][i], v);
+            }
+            k += 4;
+        }
+        for k in k..j {
+            let ck = col(k);
+            let w = -ck[0];
+            for (v, &c) in cj.iter_mut().zip(ck) {
+                *v = madd::<FUSED>(w, c, *v);
+            }
+        }
+        let d = cj[0];
+        if d.is_nan() || d <= 0.0 {
+            return false;
+        }
+        let ljj = d.sqrt();
+        cj[0] = ljj;
+        let inv = 1.0 / ljj;
+        for v in &mut cj[1..] {
+            *v *= inv;
+        }
+    }
+    true
+}
+
+/// Solves `L x = b` in place: column-oriented, an axpy per column.
+#[inline(always)]
+fn solve_l_kernel<const FUSED: bool>(l: &[f64], n: usize, cs: usize, x: &mut [f64]) {
+    for j in 0..n {
+        let col = &l[j * cs + j..j * cs + n];
+        let xj = x[j] / col[0];
+        x[j] = xj;
+        let w = -xj;
+        for (v, &c) in x[j + 1..n].iter_mut().zip(&col[1..]) {
+            *v = madd::<FUSED>(w, c, *v);
+        }
+    }
+}
+
+/// Solves `Lᵀ x = b` in place: row `j` of `Lᵀ` is column `j` of `L`, a dot product each,
+/// with four accumulators.
+#[inline(always)]
+fn solve_lt_kernel<const FUSED: bool>(l: &[f64], n: usize, cs: usize, x: &mut [f64]) {
+    for j in (0..n).rev() {
+        let col = &l[j * cs + j + 1..j * cs + n];
+        let rest = &x[j + 1..n];
+        let mut acc = [0.0f64; 4];
+        let mut cc = col.chunks_exact(4);
+        let mut rc = rest.chunks_exact(4);
+        for (c, r) in (&mut cc).zip(&mut rc) {
+            for t in 0..4 {
+                acc[t] = madd::<FUSED>(c[t], r[t], acc[t]);
+            }
+        }
+        let mut dot = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+        for (&c, &r) in cc.remainder().iter().zip(rc.remainder()) {
+            dot = madd::<FUSED>(c, r, dot);
+        }
+        x[j] = (x[j] - dot) / l[j * cs + j];
+    }
+}
+
+/// Defines a dispatching entry point for a kernel: AVX2 + FMA when the CPU has them.
+macro_rules! dispatch {
+    ($(#[$doc:meta])* $name:ident, $kernel:ident, ($($arg:ident: $ty:ty),*) -> $ret:ty) => {
+        $(#[$doc])*
+        pub(crate) fn $name($($arg: $ty),*) -> $ret {
+            #[cfg(target_arch = "x86_64")]
+            {
+                #[target_feature(enable = "avx2,fma")]
+                unsafe fn fused($($arg: $ty),*) -> $ret {
+                    $kernel::<true>($($arg),*)
+                }
+                if std::arch::is_x86_feature_detected!("avx2")
+                    && std::arch::is_x86_feature_detected!("fma")
+                {
+                    // SAFETY: the CPU has the features `fused` is compiled for.
+                    return unsafe { fused($($arg),*) };
+                }
+            }
+            $kernel::<false>($($arg),*)
+        }
+    };
+}
+
+dispatch!(
+    /// Cholesky `A = L Lᵀ` of the lower triangle of the `n × n` matrix in `a`, in place
+    /// (the strict upper triangle is left as it was). False if `A` is not positive definite.
+    cholesky, cholesky_kernel, (a: &mut [f64], n: usize, cs: usize) -> bool
+);
+dispatch!(
+    /// Solves `L x = b` in place, `L` lower triangular in `l`.
+    solve_l, solve_l_kernel, (l: &[f64], n: usize, cs: usize, x: &mut [f64]) -> ()
+);
+dispatch!(
+    /// Solves `Lᵀ x = b` in place, `L` lower triangular in `l`.
+    solve_lt, solve_lt_kernel, (l: &[f64], n: usize, cs: usize, x: &mut [f64]) -> ()
+);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use faer::linalg::cholesky::llt::factor;
+    use faer::linalg::triangular_solve::{
+        solve_lower_triangular_in_place, solve_upper_triangular_in_place,
+    };
+    use faer::{dyn_stack::MemBuffer, dyn_stack::MemStack, Mat, MatMut, Par};
+
+    /// An SPD matrix `B Bᵀ + I` from a deterministic pseudo-random `B`.
+    fn spd(n: usize, seed: u64) -> Mat<f64> {
+        let mut s = seed;
+        let mut next = || {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((s >> 11) as f64 / (1u64 << 53) as f64) - 0.5
+        };
+        let b = Mat::<f64>::from_fn(n, n, |_, _| next());
+        let mut a = &b * b.transpose();
+        for i in 0..n {
+            a[(i, i)] += 1.0;
+        }
+        a
+    }
+
+    fn faer_factor(a: &Mat<f64>) -> Mat<f64> {
+        let n = a.nrows();
+        let mut l = a.clone();
+        let req = factor::cholesky_in_place_scratch::<f64>(n, Par::Seq, Default::default());
+        let mut buf = MemBuffer::new(req);
+        factor::cholesky_in_place(
+            l.as_mut(),
+            Default::default(),
+            Par::Seq,
+            MemStack::new(&mut buf),
+            Default::default(),
+        )
+        .unwrap();
+        l
+    }
+
+    /// The kernels on a padded column stride agree with faer's factor and solves, for sizes
+    /// around the four-column blocking and up to the threshold.
+    #[test]
+    fn factor_and_solves_match_faer() {
+        for (t, n) in [1usize, 2, 3, 4, 5, 7, 8, 9, 17, 50, SMALL_DIM]
+            .into_iter()
+            .enumerate()
+        {
+            let a = spd(n, t as u64 + 1);
+            let cs = n + 3;
+            let mut data = vec![f64::NAN; cs * n];
+            for j in 0..n {
+                for i in 0..n {
+                    data[j * cs + i] = a[(i, j)];
+                }
+            }
+            assert!(cholesky(&mut data, n, cs));
+            let l = faer_factor(&a);
+            for j in 0..n {
+                for i in j..n {
+                    let (got, want) = (data[j * cs + i], l[(i, j)]);
+                    assert!(
+                        (got - want).abs() <= 1e-12 * (1.0 + want.abs()),
+                        "n={n} L[{i},{j}]"
+                    );
+                }
+            }
+            let b: Vec<f64> = (0..n).map(|i| (i as f64 * 0.7).sin()).collect();
+            let (mut x, mut y) = (b.clone(), b.clone());
+            solve_l(&data, n, cs, &mut x);
+            solve_lower_triangular_in_place(
+                l.as_ref(),
+                MatMut::from_column_major_slice_mut(&mut y, n, 1),
+                Par::Seq,
+            );
+            let (mut xt, mut yt) = (b.clone(), b.clone());
+            solve_lt(&data, n, cs, &mut xt);
+            solve_upper_triangular_in_place(
+                l.transpose(),
+                MatMut::from_column_major_slice_mut(&mut yt, n, 1),
+                Par::Seq,
+            );
+            for i in 0..n {
+                assert!(
+                    (x[i] - y[i]).abs() <= 1e-11 * (1.0 + y[i].abs()),
+                    "n={n} L x, {i}"
+                );
+                assert!(
+                    (xt[i] - yt[i]).abs() <= 1e-11 * (1.0 + yt[i].abs()),
+                    "n={n} Lᵀ x, {i}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn rejects_indefinite_semidefinite_and_nan() {
+        let n = 6;
+        let a = spd(n, 9);
+        for (i, v) in [(0, -1.0), (5, 0.0), (3, f64::NAN)] {
+            let mut m = a.clone();
+            // A diagonal entry set so that the matrix is not positive definite (a zero row
+            // and column for the 0.0 case).
+            for k in 0..n {
+                m[(i, k)] = 0.0;
+                m[(k, i)] = 0.0;
+            }
+            m[(i, i)] = v;
+            let mut data: Vec<f64> = (0..n * n).map(|k| m[(k % n, k / n)]).collect();
+            assert!(!cholesky(&mut data, n, n), "pivot {i} = {v}");
+        }
+    }
+}
