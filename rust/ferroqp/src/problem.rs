@@ -533,8 +533,23 @@ impl Problem {
         gemv(&self.a, false, x, out);
     }
 
-    /// `out = Aᵀ y` (SIMD for dense A).
+    /// `out = Aᵀ y` (SIMD for dense A). The multipliers of an active-set solution are
+    /// mostly zero: with at most a quarter of them nonzero, the sum of those rows of a dense
+    /// A (none at all when no constraint is active) costs less than the whole product.
     pub(crate) fn a_t_mul(&self, y: &[f64], out: &mut [f64]) {
+        if let Matrix::Dense(d) = &self.a {
+            if 4 * y.iter().filter(|&&v| v != 0.0).count() <= y.len() {
+                out.fill(0.0);
+                for (&yi, row) in y.iter().zip(d.data().chunks_exact(d.ncols().max(1))) {
+                    if yi != 0.0 {
+                        for (o, &a) in out.iter_mut().zip(row) {
+                            *o += yi * a;
+                        }
+                    }
+                }
+                return;
+            }
+        }
         gemv(&self.a, true, y, out);
     }
 
