@@ -68,9 +68,10 @@ class CoreSolver:
         lb: FloatArray | None,
         ub: FloatArray | None,
         settings: dict[str, Any],
-    ) -> tuple[str, FloatArray]:
+    ) -> tuple[str, FloatArray] | None:
         """``dense_qp`` then ``solve`` in one call, returning only ``(status, x)`` (the path
-        of ``solve_qp``)."""
+        of ``solve_qp``); ``None`` when an argument is not a float64 numpy array of the
+        right dimension (or ``None``), for the caller's general path."""
     @property
     def n(self) -> int:
         """Number of variables."""

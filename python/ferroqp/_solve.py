@@ -21,6 +21,7 @@ from ._types import Result, Status
 
 #: Accepted values of the ``solver`` argument: ``"auto"`` and every core method.
 SOLVERS: tuple[str, ...] = ("auto", *METHODS)
+_METHODS = frozenset(METHODS)
 
 
 #: "auto", first tier: dense problems with n and the number of constraint rows (rows of G and
@@ -136,18 +137,25 @@ def _fast_dense(P: Any, q: Any, G: Any, h: Any, A: Any, b: Any, lb: Any, ub: Any
     )
 
 
+def _dense_auto(
+    n: int, G: Any, A: Any, lb: Any, ub: Any, settings: dict[str, Any]
+) -> tuple[str, int | None]:
+    """:func:`auto_plan` for dense numpy data with ``n`` variables."""
+    rows = (0 if G is None else G.shape[0]) + (0 if A is None else A.shape[0])
+    if rows + n > AUTO_NNLS_MAX_ROWS:
+        rows += _bounded(lb, ub, n)
+    return auto_plan(n, rows, False, _eps(settings))
+
+
 def _solve(
     data: tuple[Any, ...],
     solver: str,
     initvals: Any,
     verbose: bool,
     settings: dict[str, Any],
-    x_only: bool = False,
 ) -> tuple[dict[str, Any], int]:
     """Solve qpsolvers-form data ``(P, q, G, h, A, b, lb, ub)``: the core's result dict (with
-    ``"method"``, the method or methods that ran) and the number of inequality rows. With
-    ``x_only``, the dict may hold only ``"status"``, ``"x"`` and ``"method"`` (one call into
-    the core for a single-method dense solve without initial values)."""
+    ``"method"``, the method or methods that ran) and the number of inequality rows."""
     P, q, G, h, A, b, lb, ub = data
     settings = {**settings, "verbose": verbose}
     if (G is None) != (h is None):
@@ -157,16 +165,11 @@ def _solve(
     if solver != "auto":
         resolve_method(solver)  # validates the name
     budget = None
-    dense = None
     if _fast_dense(P, q, G, h, A, b, lb, ub):
-        dense = (P, q, G, h, A, b, lb, ub)
         n = q.shape[0]
         m_ineq = 0 if G is None else G.shape[0]
         if solver == "auto":
-            rows = m_ineq + (0 if A is None else A.shape[0])
-            if rows + n > AUTO_NNLS_MAX_ROWS:
-                rows += _bounded(lb, ub, n)
-            solver, budget = auto_plan(n, rows, False, _eps(settings))
+            solver, budget = _dense_auto(n, G, A, lb, ub, settings)
 
         def make(method: str, st: dict[str, Any]) -> CoreSolver:
             return CoreSolver.dense_qp(method, P, q, G, h, A, b, lb, ub, st)
@@ -191,9 +194,6 @@ def _solve(
             raise problem_error("initvals", f"has length {x0.shape[0]}, expected n = {n}")
     if budget is not None:
         return _budgeted(make, settings, budget, x0), m_ineq
-    if x_only and dense is not None and x0 is None:
-        status, x = CoreSolver.dense_x(solver, *dense, settings)
-        return {"status": status, "x": x, "method": solver}, m_ineq
     core = make(solver, settings)
     if x0 is not None:
         core.warm_start(x0, None)
@@ -381,5 +381,17 @@ def solve_qp(
     InvalidSettingsError
         If ``solver`` or a setting is unknown or out of range.
     """
-    raw, _ = _solve((P, q, G, h, A, b, lb, ub), solver, initvals, verbose, settings, x_only=True)
+    if initvals is None:
+        # The common case, float64 numpy data and one method, in one call into the core,
+        # which returns None for any other input (handled below, with the same errors).
+        method = solver if solver in _METHODS else None
+        if solver == "auto" and _fast_dense(P, q, G, h, A, b, lb, ub):
+            method, budget = _dense_auto(q.shape[0], G, A, lb, ub, settings)
+            method = None if budget is not None else method
+        if method is not None:
+            settings["verbose"] = verbose
+            out = CoreSolver.dense_x(method, P, q, G, h, A, b, lb, ub, settings)
+            if out is not None:
+                return out[1] if out[0] in _HAS_SOLUTION else None
+    raw, _ = _solve((P, q, G, h, A, b, lb, ub), solver, initvals, verbose, settings)
     return raw["x"] if raw["status"] in _HAS_SOLUTION else None

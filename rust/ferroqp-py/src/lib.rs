@@ -6,13 +6,16 @@ use ferroqp::{
     Certificate, CscMatrix, DenseMatrix, Error, Matrix, Method, PolishStatus, Problem,
     SettingValue, Settings, Solver, Triangle,
 };
-use numpy::{IntoPyArray, PyArray1, PyReadonlyArray1, PyReadonlyArray2};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyTuple};
+use pyo3::types::{PyBool, PyDict, PyFloat, PyString, PyTuple};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
 mod mpc;
+
+#[global_allocator]
+static ALLOC: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
 pyo3::create_exception!(
     _core,
@@ -187,11 +190,16 @@ fn setting_err(name: &str, msg: &str) -> PyErr {
 /// Applies a dict of settings by name; the core owns the list of names and their kinds.
 fn apply_settings(s: &mut Settings, dict: &Bound<'_, PyDict>) -> PyResult<()> {
     for (k, v) in dict.iter() {
-        let key: String = k
-            .extract()
+        let k = k
+            .cast::<PyString>()
             .map_err(|_| setting_err("?", "names must be strings"))?;
-        let value = if v.is_instance_of::<pyo3::types::PyBool>() {
-            SettingValue::Bool(v.extract()?)
+        let key = k.to_cow()?;
+        // Exact type checks first: a failed `extract` builds an exception with a formatted
+        // message, which cost more than the rest of a small solve's setup.
+        let value = if let Ok(x) = v.cast::<PyFloat>() {
+            SettingValue::Float(x.value())
+        } else if let Ok(b) = v.cast::<PyBool>() {
+            SettingValue::Bool(b.is_true())
         } else if let Ok(i) = v.extract::<i64>() {
             // Negative integers go on as floats: integer settings then reject them by name.
             usize::try_from(i).map_or(SettingValue::Float(i as f64), SettingValue::Int)
@@ -229,6 +237,9 @@ fn triangle(upper: bool) -> Triangle {
         Triangle::Full
     }
 }
+
+/// What `CoreSolver.dense_x` returns: the status name and x.
+type StatusAndX<'py> = (&'static str, Bound<'py, PyArray1<f64>>);
 
 /// The parametric core solver behind `ferroqp.Solver`.
 #[pyclass(module = "ferroqp._core")]
@@ -347,7 +358,16 @@ impl CoreSolver {
         let blocks = [("G", "h", g, false), ("A", "b", a, true)];
         let mut arrays = Vec::with_capacity(2);
         for (name, rhs_name, mat, equality) in blocks {
-            let Some(mat) = mat else { continue };
+            let Some(mat) = mat else {
+                let rhs = if equality { b } else { h };
+                if rhs.is_some_and(|o| !o.is_none()) {
+                    return Err(problem_err(
+                        name,
+                        format!("`{rhs_name}` was given without `{name}`"),
+                    ));
+                }
+                continue;
+            };
             let arr = array2(name, mat)?;
             let (r, c) = arr.as_array().dim();
             if c != n {
@@ -406,7 +426,9 @@ impl CoreSolver {
     }
 
     /// `dense_qp` and `solve` in one call, returning only `(status, x)`: the path of
-    /// `solve_qp`, which needs nothing else (no result dict, no multiplier arrays).
+    /// `solve_qp`, which needs nothing else (no result dict, no multiplier arrays). `None`
+    /// when an argument is not a float64 numpy array of the right dimension (or `None`),
+    /// for the caller's general path.
     #[staticmethod]
     #[pyo3(signature = (method, p, q, g, h, a, b, lb, ub, settings))]
     #[allow(clippy::too_many_arguments)]
@@ -422,11 +444,21 @@ impl CoreSolver {
         lb: Option<&Bound<'_, PyAny>>,
         ub: Option<&Bound<'_, PyAny>>,
         settings: &Bound<'_, PyDict>,
-    ) -> PyResult<(&'static str, Bound<'py, PyArray1<f64>>)> {
+    ) -> PyResult<Option<StatusAndX<'py>>> {
+        let vectors = [Some(q), h, b, lb, ub];
+        if !p.is_instance_of::<PyArray2<f64>>()
+            || !g.is_none_or(|m| m.is_none() || m.is_instance_of::<PyArray2<f64>>())
+            || !a.is_none_or(|m| m.is_none() || m.is_instance_of::<PyArray2<f64>>())
+            || !vectors
+                .iter()
+                .all(|v| v.is_none_or(|v| v.is_none() || v.is_instance_of::<PyArray1<f64>>()))
+        {
+            return Ok(None);
+        }
         let mut core = Self::dense_qp(py, method, p, q, g, h, a, b, lb, ub, settings)?;
         let inner = &mut core.inner;
         let sol = py.detach(|| guarded(|| inner.solve()))?;
-        Ok((sol.status.as_str(), sol.x.into_pyarray(py)))
+        Ok(Some((sol.status.as_str(), sol.x.into_pyarray(py))))
     }
 
     #[getter]
