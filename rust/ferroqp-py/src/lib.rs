@@ -6,7 +6,11 @@ use ferroqp::{
     Certificate, CscMatrix, DenseMatrix, Error, Matrix, Method, PolishStatus, Problem,
     SettingValue, Settings, Solver, Triangle,
 };
-use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
+use numpy::ndarray::Dimension;
+use numpy::{
+    IntoPyArray, PyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1,
+    PyUntypedArrayMethods,
+};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyString, PyTuple};
@@ -50,12 +54,29 @@ pub(crate) fn guarded<T>(f: impl FnOnce() -> T) -> PyResult<T> {
 }
 
 pub(crate) fn vec_arg(arg: &'static str, obj: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
-    let arr: PyReadonlyArray1<f64> = obj.extract().map_err(|_| {
+    let arr = obj.cast::<PyArray1<f64>>().map_err(|_| {
         InvalidProblemError::new_err(format!(
             "invalid problem: argument `{arg}`: expected a 1-D float64 array"
         ))
     })?;
-    Ok(arr.as_array().iter().copied().collect())
+    let mut out = Vec::with_capacity(arr.len());
+    extend_rows(arr, &mut out);
+    Ok(out)
+}
+
+/// Appends the entries of a float64 array to `out` in row-major order, whatever its
+/// strides, without rust-numpy's borrow registry (a lookup and an update per array, a
+/// measurable part of a solve at n = 10).
+fn extend_rows<D: Dimension>(arr: &Bound<'_, PyArray<f64, D>>, out: &mut Vec<f64>) {
+    // SAFETY: the entries are copied out at once with the GIL held, and this module never
+    // holds a mutable view of an array it was given.
+    let view = unsafe { arr.as_array() };
+    // ndarray's `as_slice` is Some for row-major (standard) layout only; numpy's
+    // `PyReadonlyArray::as_slice` would also hand out a Fortran-ordered buffer as is.
+    match view.as_slice() {
+        Some(s) => out.extend_from_slice(s),
+        None => out.extend(view.iter().copied()),
+    }
 }
 
 pub(crate) fn opt_vec(
@@ -101,20 +122,15 @@ fn matrix_arg(arg: &'static str, spec: &Bound<'_, PyAny>) -> PyResult<Matrix> {
         .map_err(|_| bad())?;
     match (kind.as_str(), t.len()) {
         ("dense", 2) => {
-            let arr: PyReadonlyArray2<f64> = t.get_item(1)?.extract().map_err(|_| {
+            let item = t.get_item(1)?;
+            let arr = item.cast::<PyArray2<f64>>().map_err(|_| {
                 InvalidProblemError::new_err(format!(
                     "invalid problem: argument `{arg}`: expected a 2-D float64 array"
                 ))
             })?;
-            let (r, c) = arr.as_array().dim();
-            // Row-major order regardless of the array's strides. (ndarray's `as_slice` is
-            // row-major only; numpy's `PyReadonlyArray::as_slice` also accepts Fortran order,
-            // in memory order.)
-            let view = arr.as_array();
-            let data = match view.as_slice() {
-                Some(s) => s.to_vec(),
-                None => view.iter().copied().collect(),
-            };
+            let [r, c] = arr.dims().into_pattern().into();
+            let mut data = Vec::with_capacity(r * c);
+            extend_rows(arr, &mut data);
             DenseMatrix::new(arg, r, c, data)
                 .map(Matrix::Dense)
                 .map_err(to_py)
@@ -138,21 +154,12 @@ fn problem_err(arg: &str, msg: impl std::fmt::Display) -> PyErr {
 }
 
 /// A 2-D float64 array argument.
-fn array2<'py>(arg: &'static str, obj: &Bound<'py, PyAny>) -> PyResult<PyReadonlyArray2<'py, f64>> {
-    obj.extract()
+fn array2<'a, 'py>(
+    arg: &'static str,
+    obj: &'a Bound<'py, PyAny>,
+) -> PyResult<&'a Bound<'py, PyArray2<f64>>> {
+    obj.cast()
         .map_err(|_| problem_err(arg, "expected a 2-D float64 array"))
-}
-
-/// Copies `arr` into `out` in row-major order, whatever its strides.
-/// Appends the entries of `arr` in row-major order to `out` (no zeroing pass first).
-fn extend_rows(arr: &PyReadonlyArray2<'_, f64>, out: &mut Vec<f64>) {
-    // ndarray's `as_slice` is Some for row-major (standard) layout only; numpy's
-    // `PyReadonlyArray::as_slice` would also hand out a Fortran-ordered buffer as is.
-    let view = arr.as_array();
-    match view.as_slice() {
-        Some(s) => out.extend_from_slice(s),
-        None => out.extend(view.iter().copied()),
-    }
 }
 
 /// Checks the right-hand side of a qpsolvers-form block of `rows` rows.
@@ -347,9 +354,9 @@ impl CoreSolver {
         // Each matrix is copied once into its DenseMatrix (no zeroing first) and checked for
         // finiteness by one vectorized pass.
         let p_arr = array2("P", p)?;
-        let (pr, pc) = p_arr.as_array().dim();
+        let [pr, pc] = p_arr.dims().into_pattern().into();
         let mut p_data = Vec::with_capacity(pr * pc);
-        extend_rows(&p_arr, &mut p_data);
+        extend_rows(p_arr, &mut p_data);
         // The length is right by construction: the only error left is a non-finite entry.
         let p = DenseMatrix::new("P", pr, pc, p_data)
             .map_err(|_| problem_err("P", "contains NaN or infinite entries"))?;
@@ -369,7 +376,7 @@ impl CoreSolver {
                 continue;
             };
             let arr = array2(name, mat)?;
-            let (r, c) = arr.as_array().dim();
+            let [r, c] = arr.dims().into_pattern().into();
             if c != n {
                 return Err(problem_err(
                     name,
@@ -405,7 +412,11 @@ impl CoreSolver {
             let stacked = DenseMatrix::new("A", m, n, stacked).map_err(|e| {
                 arrays
                     .iter()
-                    .find(|(_, arr, ..)| !arr.as_array().iter().all(|v| v.is_finite()))
+                    .find(|(_, arr, ..)| {
+                        let mut v = Vec::new();
+                        extend_rows(arr, &mut v);
+                        !v.iter().all(|x| x.is_finite())
+                    })
                     .map_or_else(
                         || to_py(e),
                         |(name, ..)| problem_err(name, "contains NaN or infinite entries"),
