@@ -1,7 +1,7 @@
 //! Dense Cholesky through faer's in-place kernels: the workspace is sized once, so
 //! refactoring and solving never allocate.
 
-use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::cholesky::llt::{factor, solve};
 use faer::{Conj, Mat, MatMut, MatRef, Par};
 
@@ -32,8 +32,13 @@ pub(crate) fn parallelism(dim: usize) -> Par {
 impl DenseCholesky {
     pub fn new(n: usize) -> Self {
         let par = parallelism(n);
-        let req = factor::cholesky_in_place_scratch::<f64>(n, par, Default::default())
-            .or(solve::solve_in_place_scratch::<f64>(n, 1, par));
+        // The small kernels need no scratch.
+        let req = if n <= small::SMALL_DIM {
+            StackReq::EMPTY
+        } else {
+            factor::cholesky_in_place_scratch::<f64>(n, par, Default::default())
+                .or(solve::solve_in_place_scratch::<f64>(n, 1, par))
+        };
         Self {
             l: Mat::zeros(n, n),
             buf: MemBuffer::new(req),
