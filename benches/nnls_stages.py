@@ -43,7 +43,7 @@ PICK = {
     "random": 20,
     "lip_ismpc": 16,
 }
-EXTRA = [("lip_jerk", 50)]
+EXTRA = [("lip_jerk", 50), ("double_integrator", 30)]
 
 
 def median_us(fn, reps: int) -> float:
