@@ -17,6 +17,8 @@ pub struct NotPositiveDefinite;
 /// Cholesky factor `M = L Lᵀ` of a dense symmetric positive-definite matrix.
 pub struct DenseCholesky {
     l: Mat<f64>,
+    /// Reciprocals of L's diagonal (the small kernels only).
+    inv_diag: Vec<f64>,
     buf: MemBuffer,
     par: Par,
 }
@@ -27,6 +29,24 @@ pub(crate) fn parallelism(dim: usize) -> Par {
     } else {
         Par::Seq
     }
+}
+
+/// The column-major storage of `m` and its column stride.
+fn col_major(m: &Mat<f64>) -> (&[f64], usize) {
+    let (n, cs) = (m.ncols(), m.col_stride() as usize);
+    let len = if n == 0 { 0 } else { cs * (n - 1) + m.nrows() };
+    // SAFETY: a Mat owns col_stride × ncols entries from its (aligned, non-null) pointer.
+    (unsafe { std::slice::from_raw_parts(m.as_ptr(), len) }, cs)
+}
+
+fn col_major_mut(m: &mut Mat<f64>) -> (&mut [f64], usize) {
+    let (n, cs) = (m.ncols(), m.col_stride() as usize);
+    let len = if n == 0 { 0 } else { cs * (n - 1) + m.nrows() };
+    // SAFETY: as in `col_major`, borrowed mutably through `m`.
+    (
+        unsafe { std::slice::from_raw_parts_mut(m.as_ptr_mut(), len) },
+        cs,
+    )
 }
 
 impl DenseCholesky {
@@ -41,6 +61,11 @@ impl DenseCholesky {
         };
         Self {
             l: Mat::zeros(n, n),
+            inv_diag: if n <= small::SMALL_DIM {
+                vec![0.0; n]
+            } else {
+                Vec::new()
+            },
             buf: MemBuffer::new(req),
             par,
         }
@@ -100,35 +125,12 @@ impl DenseCholesky {
         }
     }
 
-    /// The column-major storage of the matrix and its column stride.
-    fn storage(&self) -> (&[f64], usize) {
-        let n = self.dim();
-        let cs = self.l.col_stride() as usize;
-        let len = if n == 0 { 0 } else { cs * (n - 1) + n };
-        // SAFETY: a Mat owns col_stride × ncols entries from its (aligned, non-null) pointer.
-        (
-            unsafe { std::slice::from_raw_parts(self.l.as_ptr(), len) },
-            cs,
-        )
-    }
-
-    fn storage_mut(&mut self) -> (&mut [f64], usize) {
-        let n = self.dim();
-        let cs = self.l.col_stride() as usize;
-        let len = if n == 0 { 0 } else { cs * (n - 1) + n };
-        // SAFETY: as in `storage`, borrowed mutably through `self`.
-        (
-            unsafe { std::slice::from_raw_parts_mut(self.l.as_ptr_mut(), len) },
-            cs,
-        )
-    }
-
     /// Factors the matrix last written through [`Self::matrix_mut`], in place.
     pub fn factor(&mut self) -> Result<(), NotPositiveDefinite> {
         let n = self.dim();
         if n <= small::SMALL_DIM {
-            let (a, cs) = self.storage_mut();
-            return small::cholesky(a, n, cs)
+            let (a, cs) = col_major_mut(&mut self.l);
+            return small::cholesky(a, n, cs, &mut self.inv_diag)
                 .then_some(())
                 .ok_or(NotPositiveDefinite);
         }
@@ -148,9 +150,9 @@ impl DenseCholesky {
     pub fn solve(&mut self, b: &mut [f64]) {
         let n = self.dim();
         if n <= small::SMALL_DIM {
-            let (l, cs) = self.storage();
-            small::solve_l(l, n, cs, b);
-            small::solve_lt(l, n, cs, b);
+            let (l, cs) = col_major(&self.l);
+            small::solve_l(l, n, cs, &self.inv_diag, b);
+            small::solve_lt(l, n, cs, &self.inv_diag, b);
             return;
         }
         let rhs = MatMut::from_column_major_slice_mut(b, n, 1);
@@ -162,8 +164,8 @@ impl DenseCholesky {
     pub fn solve_lt(&mut self, b: &mut [f64]) {
         let n = self.dim();
         if n <= small::SMALL_DIM {
-            let (l, cs) = self.storage();
-            return small::solve_lt(l, n, cs, b);
+            let (l, cs) = col_major(&self.l);
+            return small::solve_lt(l, n, cs, &self.inv_diag, b);
         }
         let rhs = MatMut::from_column_major_slice_mut(b, n, 1);
         faer::linalg::triangular_solve::solve_upper_triangular_in_place(
@@ -177,8 +179,8 @@ impl DenseCholesky {
     pub fn solve_l(&mut self, b: &mut [f64]) {
         let n = self.dim();
         if n <= small::SMALL_DIM {
-            let (l, cs) = self.storage();
-            return small::solve_l(l, n, cs, b);
+            let (l, cs) = col_major(&self.l);
+            return small::solve_l(l, n, cs, &self.inv_diag, b);
         }
         let rhs = MatMut::from_column_major_slice_mut(b, n, 1);
         faer::linalg::triangular_solve::solve_lower_triangular_in_place(

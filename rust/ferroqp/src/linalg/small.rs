@@ -23,7 +23,12 @@ fn madd<const FUSED: bool>(a: f64, b: f64, c: f64) -> f64 {
 /// columns `k < j` eight or four at a time (one load and store of column `j` for each
 /// group), then is scaled. False if a pivot is not positive (or NaN).
 #[inline(always)]
-fn cholesky_kernel<const FUSED: bool>(a: &mut [f64], n: usize, cs: usize) -> bool {
+fn cholesky_kernel<const FUSED: bool>(
+    a: &mut [f64],
+    n: usize,
+    cs: usize,
+    inv_diag: &mut [f64],
+) -> bool {
     for j in 0..n {
         let (left, right) = a.split_at_mut(j * cs);
         let cj = &mut right[j..n];
@@ -73,6 +78,7 @@ fn cholesky_kernel<const FUSED: bool>(a: &mut [f64], n: usize, cs: usize) -> boo
         let ljj = d.sqrt();
         cj[0] = ljj;
         let inv = 1.0 / ljj;
+        inv_diag[j] = inv;
         for v in &mut cj[1..] {
             *v *= inv;
         }
@@ -80,12 +86,20 @@ fn cholesky_kernel<const FUSED: bool>(a: &mut [f64], n: usize, cs: usize) -> boo
     true
 }
 
-/// Solves `L x = b` in place: column-oriented, an axpy per column.
+/// Solves `L x = b` in place: column-oriented, an axpy per column. Each step waits for the
+/// last, so the diagonal is applied as its stored reciprocal (a multiplication, not a
+/// division, on that chain).
 #[inline(always)]
-fn solve_l_kernel<const FUSED: bool>(l: &[f64], n: usize, cs: usize, x: &mut [f64]) {
+fn solve_l_kernel<const FUSED: bool>(
+    l: &[f64],
+    n: usize,
+    cs: usize,
+    inv_diag: &[f64],
+    x: &mut [f64],
+) {
     for j in 0..n {
         let col = &l[j * cs + j..j * cs + n];
-        let xj = x[j] / col[0];
+        let xj = x[j] * inv_diag[j];
         x[j] = xj;
         let w = -xj;
         for (v, &c) in x[j + 1..n].iter_mut().zip(&col[1..]) {
@@ -95,9 +109,15 @@ fn solve_l_kernel<const FUSED: bool>(l: &[f64], n: usize, cs: usize, x: &mut [f6
 }
 
 /// Solves `Lᵀ x = b` in place: row `j` of `Lᵀ` is column `j` of `L`, a dot product each,
-/// with four accumulators.
+/// with four accumulators (the diagonal as in [`solve_l_kernel`]).
 #[inline(always)]
-fn solve_lt_kernel<const FUSED: bool>(l: &[f64], n: usize, cs: usize, x: &mut [f64]) {
+fn solve_lt_kernel<const FUSED: bool>(
+    l: &[f64],
+    n: usize,
+    cs: usize,
+    inv_diag: &[f64],
+    x: &mut [f64],
+) {
     for j in (0..n).rev() {
         let col = &l[j * cs + j + 1..j * cs + n];
         let rest = &x[j + 1..n];
@@ -113,7 +133,7 @@ fn solve_lt_kernel<const FUSED: bool>(l: &[f64], n: usize, cs: usize, x: &mut [f
         for (&c, &r) in cc.remainder().iter().zip(rc.remainder()) {
             dot = madd::<FUSED>(c, r, dot);
         }
-        x[j] = (x[j] - dot) / l[j * cs + j];
+        x[j] = (x[j] - dot) * inv_diag[j];
     }
 }
 
@@ -142,16 +162,19 @@ macro_rules! dispatch {
 
 dispatch!(
     /// Cholesky `A = L Lᵀ` of the lower triangle of the `n × n` matrix in `a`, in place
-    /// (the strict upper triangle is left as it was). False if `A` is not positive definite.
-    cholesky, cholesky_kernel, (a: &mut [f64], n: usize, cs: usize) -> bool
+    /// (the strict upper triangle is left as it was), with the reciprocals of L's diagonal
+    /// in `inv_diag`. False if `A` is not positive definite.
+    cholesky, cholesky_kernel, (a: &mut [f64], n: usize, cs: usize, inv_diag: &mut [f64]) -> bool
 );
 dispatch!(
-    /// Solves `L x = b` in place, `L` lower triangular in `l`.
-    solve_l, solve_l_kernel, (l: &[f64], n: usize, cs: usize, x: &mut [f64]) -> ()
+    /// Solves `L x = b` in place, `L` lower triangular in `l` (reciprocal diagonal in
+    /// `inv_diag`).
+    solve_l, solve_l_kernel, (l: &[f64], n: usize, cs: usize, inv_diag: &[f64], x: &mut [f64]) -> ()
 );
 dispatch!(
-    /// Solves `Lᵀ x = b` in place, `L` lower triangular in `l`.
-    solve_lt, solve_lt_kernel, (l: &[f64], n: usize, cs: usize, x: &mut [f64]) -> ()
+    /// Solves `Lᵀ x = b` in place, `L` lower triangular in `l` (reciprocal diagonal in
+    /// `inv_diag`).
+    solve_lt, solve_lt_kernel, (l: &[f64], n: usize, cs: usize, inv_diag: &[f64], x: &mut [f64]) -> ()
 );
 
 #[cfg(test)]
@@ -212,7 +235,8 @@ mod tests {
                     data[j * cs + i] = a[(i, j)];
                 }
             }
-            assert!(cholesky(&mut data, n, cs));
+            let mut inv = vec![0.0; n];
+            assert!(cholesky(&mut data, n, cs, &mut inv));
             let l = faer_factor(&a);
             for j in 0..n {
                 for i in j..n {
@@ -225,14 +249,14 @@ mod tests {
             }
             let b: Vec<f64> = (0..n).map(|i| (i as f64 * 0.7).sin()).collect();
             let (mut x, mut y) = (b.clone(), b.clone());
-            solve_l(&data, n, cs, &mut x);
+            solve_l(&data, n, cs, &inv, &mut x);
             solve_lower_triangular_in_place(
                 l.as_ref(),
                 MatMut::from_column_major_slice_mut(&mut y, n, 1),
                 Par::Seq,
             );
             let (mut xt, mut yt) = (b.clone(), b.clone());
-            solve_lt(&data, n, cs, &mut xt);
+            solve_lt(&data, n, cs, &inv, &mut xt);
             solve_upper_triangular_in_place(
                 l.transpose(),
                 MatMut::from_column_major_slice_mut(&mut yt, n, 1),
@@ -265,7 +289,7 @@ mod tests {
             }
             m[(i, i)] = v;
             let mut data: Vec<f64> = (0..n * n).map(|k| m[(k % n, k / n)]).collect();
-            assert!(!cholesky(&mut data, n, n), "pivot {i} = {v}");
+            assert!(!cholesky(&mut data, n, n, &mut [0.0; 6]), "pivot {i} = {v}");
         }
     }
 }
