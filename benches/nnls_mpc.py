@@ -262,7 +262,7 @@ def main(argv=None) -> int:
                     cells.append("–")
                     continue
                 med = 1e6 * float(np.nanmedian(ts))
-                cells.append(f"{sum(ok)}/{len(ok)} · {med:.0f} µs")
+                cells.append(f"{sum(ok)}/{len(ok)} · {med:.{0 if med >= 100 else 1}f} µs")
             print(f"| {fam} N={mpc.horizon} | {mpc.n} | " + " | ".join(cells) + " |", flush=True)
     return 0
 
