@@ -34,6 +34,7 @@ import ferroqp
 import mpc_families
 import nnls_mpc
 from ferroqp._core import CoreSolver
+from ferroqp._types import Result
 
 PICK = {
     "afti16": 10,
@@ -76,13 +77,13 @@ def stage_row(label: str, mpc, reps: int) -> str:
     )
     t_core = median_us(make, reps)
     t_both = median_us(lambda: make().solve(), reps)
-    raws = [make().solve() for _ in range(reps)]
-    setup = 1e6 * float(np.median([r["setup_time"] for r in raws]))
-    solve = 1e6 * float(np.median([r["solve_time"] for r in raws]))
+    raws = [Result.from_core(make().solve()) for _ in range(reps)]
+    setup = 1e6 * float(np.median([r.setup_time for r in raws]))
+    solve = 1e6 * float(np.median([r.solve_time for r in raws]))
     return (
         f"| {label} | {qp.q.shape[0]} | {t_all:.1f} µs | "
         f"{t_daqp:.1f} µs | {t_all - t_both:.1f} | {t_core:.1f} ({setup:.1f}) | "
-        f"{t_both - t_core:.1f} ({solve:.1f}) | {raws[0]['iterations']} |"
+        f"{t_both - t_core:.1f} ({solve:.1f}) | {raws[0].iterations} |"
     )
 
 

@@ -81,8 +81,9 @@ class CoreSolver:
     @property
     def method(self) -> str:
         """Name of the method this solver runs."""
-    def solve(self) -> dict[str, Any]:
-        """Solves with the GIL released; returns a dict of results."""
+    def solve(self) -> tuple[Any, ...]:
+        """Solves with the GIL released; returns the fields of ``ferroqp.Result`` as a
+        tuple, in its order (the status as its value)."""
     def update_q(self, q: FloatArray) -> None: ...
     def update_bounds(self, l: FloatArray | None = None, u: FloatArray | None = None) -> None: ...
     def update_variable_bounds(

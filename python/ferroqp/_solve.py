@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -153,9 +154,10 @@ def _solve(
     initvals: Any,
     verbose: bool,
     settings: dict[str, Any],
-) -> tuple[dict[str, Any], int]:
-    """Solve qpsolvers-form data ``(P, q, G, h, A, b, lb, ub)``: the core's result dict (with
-    ``"method"``, the method or methods that ran) and the number of inequality rows."""
+) -> tuple[Result, str, int | None, int]:
+    """Solve qpsolvers-form data ``(P, q, G, h, A, b, lb, ub)``: the result, the method or
+    methods that ran (``"nnls+admm"`` after a hand-over), NNLS's active-set changes after a
+    hand-over (else None) and the number of inequality rows."""
     P, q, G, h, A, b, lb, ub = data
     settings = {**settings, "verbose": verbose}
     if (G is None) != (h is None):
@@ -193,30 +195,30 @@ def _solve(
         if x0.shape[0] != n:
             raise problem_error("initvals", f"has length {x0.shape[0]}, expected n = {n}")
     if budget is not None:
-        return _budgeted(make, settings, budget, x0), m_ineq
+        return (*_budgeted(make, settings, budget, x0), m_ineq)
     core = make(solver, settings)
     if x0 is not None:
         core.warm_start(x0, None)
-    raw = core.solve()
-    raw["method"] = solver
-    return raw, m_ineq
+    return Result.from_core(core.solve()), solver, None, m_ineq
 
 
-def _budgeted(make: Any, settings: dict[str, Any], budget: int, x0: Any) -> dict[str, Any]:
+def _budgeted(
+    make: Any, settings: dict[str, Any], budget: int, x0: Any
+) -> tuple[Result, str, int | None]:
     """The second tier of ``"auto"`` (:func:`auto_plan`): NNLS within ``budget`` active-set
     changes, then ADMM if it did not finish within the tolerances: cold after the budget ran
-    out, warm-started from NNLS's point and duals after an answer short of the tolerances."""
+    out, warm-started from NNLS's point and duals after an answer short of the tolerances.
+    Returns the result, the methods that ran and, after a hand-over, NNLS's changes."""
     user_cap = _user_cap(settings)
     cap = budget if not user_cap else min(budget, user_cap)
     nnls = make("nnls", {**settings, "nnls_max_changes": cap})
     if x0 is not None:
         nnls.warm_start(x0, None)
-    first = nnls.solve()
-    first["method"] = "nnls"
-    if first["status"] not in _HAND_OVER or (user_cap and cap >= user_cap):
-        return first  # done, infeasible, or the user's own cap or time limit ended it
+    first = Result.from_core(nnls.solve())
+    if first.status.value not in _HAND_OVER or (user_cap and cap >= user_cap):
+        return first, "nnls", None  # done, infeasible, or the user's own cap or time limit
     st = dict(settings)
-    spent = first["setup_time"] + first["solve_time"]
+    spent = first.setup_time + first.solve_time
     if st.get("time_limit"):
         st["time_limit"] = max(st["time_limit"] - spent, 1e-6)
     admm = make("admm", st)
@@ -224,20 +226,21 @@ def _budgeted(make: Any, settings: dict[str, Any], budget: int, x0: Any) -> dict
     # point cut off by the budget is not (a partial active set), and warm-starting from it
     # was measured to hurt: 4000 ADMM iterations, solved_inaccurate, against 425 cold on a
     # semidefinite random QP with n = 240 (neutral on strictly convex ones).
-    if first["status"] != "max_iterations" and np.all(np.isfinite(first["x"])):
-        y = first["y"] if np.all(np.isfinite(first["y"])) else None
-        admm.warm_start(first["x"], y)
+    if first.status != "max_iterations" and np.all(np.isfinite(first.x)):
+        y = first.y if np.all(np.isfinite(first.y)) else None
+        admm.warm_start(first.x, y)
     elif x0 is not None:
         admm.warm_start(x0, None)  # the user's initial point, as for a plain ADMM solve
-    second = admm.solve()
+    second = Result.from_core(admm.solve())
     # Both stages ran: their times add up, whichever answer is kept.
-    kept = first if _RANK.get(second["status"], 2) > _RANK.get(first["status"], 2) else second
-    kept = dict(kept)
-    kept["method"] = "nnls+admm"
-    kept["setup_time"] = first["setup_time"] + second["setup_time"]
-    kept["solve_time"] = first["solve_time"] + second["solve_time"]
-    kept["nnls_iterations"] = first["iterations"]
-    return kept
+    worse = _RANK.get(second.status.value, 2) > _RANK.get(first.status.value, 2)
+    kept = first if worse else second
+    kept = replace(
+        kept,
+        setup_time=first.setup_time + second.setup_time,
+        solve_time=first.solve_time + second.solve_time,
+    )
+    return kept, "nnls+admm", first.iterations
 
 
 def _user_cap(settings: dict[str, Any]) -> int | None:
@@ -294,8 +297,7 @@ def solve_problem(
         If ``solver`` or a setting is unknown or out of range.
     """
     data = tuple(getattr(problem, k, None) for k in ("P", "q", "G", "h", "A", "b", "lb", "ub"))
-    raw, m_ineq = _solve(data, solver, initvals, verbose, settings)
-    res = Result.from_core(raw)
+    res, method, nnls_iterations, m_ineq = _solve(data, solver, initvals, verbose, settings)
     certificate = res.certificate
     if certificate is not None and certificate[0] == "primal":
         _, y, y_box = certificate
@@ -314,8 +316,8 @@ def solve_problem(
             "rho": res.rho,
             "certificate": certificate,
             "message": res.message,
-            "method": raw["method"],
-            "nnls_iterations": raw.get("nnls_iterations"),
+            "method": method,
+            "nnls_iterations": nnls_iterations,
         },
     )
     if solution.found:
@@ -393,5 +395,5 @@ def solve_qp(
             out = CoreSolver.dense_x(method, P, q, G, h, A, b, lb, ub, settings)
             if out is not None:
                 return out[1] if out[0] in _HAS_SOLUTION else None
-    raw, _ = _solve((P, q, G, h, A, b, lb, ub), solver, initvals, verbose, settings)
-    return raw["x"] if raw["status"] in _HAS_SOLUTION else None
+    res = _solve((P, q, G, h, A, b, lb, ub), solver, initvals, verbose, settings)[0]
+    return res.x if res.status.has_solution else None

@@ -106,21 +106,11 @@ class Result:
     """Why the method stopped, when the status alone does not say."""
 
     @classmethod
-    def from_core(cls, raw: dict[str, Any]) -> Result:
-        """Build a result from the dict returned by ``_core.CoreSolver.solve``."""
-        return cls(
-            x=raw["x"],
-            y=raw["y"],
-            y_box=raw["y_box"],
-            status=Status(raw["status"]),
-            obj=raw["obj"],
-            iterations=raw["iterations"],
-            prim_res=raw["prim_res"],
-            dual_res=raw["dual_res"],
-            setup_time=raw["setup_time"],
-            solve_time=raw["solve_time"],
-            polished=raw["polish"] == "succeeded",
-            rho=raw["rho"],
-            certificate=raw["certificate"],
-            message=raw.get("message"),
-        )
+    def from_core(cls, raw: tuple[Any, ...]) -> Result:
+        """Build a result from the tuple returned by ``_core.CoreSolver.solve`` (the fields
+        in order, the status as its value)."""
+        return cls(raw[0], raw[1], raw[2], _STATUS[raw[3]], *raw[4:])
+
+
+#: Status by value (an enum call costs more than this lookup).
+_STATUS = {s.value: s for s in Status}

@@ -487,40 +487,42 @@ impl CoreSolver {
         self.inner.method().as_str()
     }
 
-    /// Solves with the GIL released; returns a dict of results.
-    fn solve<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+    /// Solves with the GIL released; returns the fields of `ferroqp.Result` as a tuple, in
+    /// its order (a dict, and the dataclass built from its keys, cost more than the solve
+    /// itself at n = 10).
+    fn solve<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
         let inner = &mut self.inner;
         let sol = py.detach(|| guarded(|| inner.solve()))?;
-        let d = PyDict::new(py);
-        d.set_item("x", sol.x.into_pyarray(py))?;
-        d.set_item("y", sol.y.into_pyarray(py))?;
-        d.set_item("y_box", sol.y_box.into_pyarray(py))?;
-        d.set_item("status", sol.status.as_str())?;
-        d.set_item("obj", sol.objective)?;
-        d.set_item("iterations", sol.iterations)?;
-        d.set_item("prim_res", sol.prim_res)?;
-        d.set_item("dual_res", sol.dual_res)?;
-        d.set_item("setup_time", sol.setup_time)?;
-        d.set_item("solve_time", sol.solve_time)?;
-        d.set_item("rho", sol.rho)?;
-        let polish = match sol.polish {
-            PolishStatus::NotRun => "not_run",
-            PolishStatus::Succeeded => "succeeded",
-            PolishStatus::Failed => "failed",
-        };
-        d.set_item("polish", polish)?;
-        d.set_item("message", sol.message)?;
-        match sol.certificate {
-            None => d.set_item("certificate", py.None())?,
-            Some(Certificate::PrimalInfeasible { y, y_box }) => d.set_item(
-                "certificate",
-                ("primal", y.into_pyarray(py), y_box.into_pyarray(py)),
-            )?,
-            Some(Certificate::DualInfeasible { dx }) => {
-                d.set_item("certificate", ("dual", dx.into_pyarray(py)))?
+        let certificate = match sol.certificate {
+            None => py.None().into_bound(py),
+            Some(Certificate::PrimalInfeasible { y, y_box }) => {
+                ("primal", y.into_pyarray(py), y_box.into_pyarray(py))
+                    .into_pyobject(py)?
+                    .into_any()
             }
-        }
-        Ok(d)
+            Some(Certificate::DualInfeasible { dx }) => {
+                ("dual", dx.into_pyarray(py)).into_pyobject(py)?.into_any()
+            }
+        };
+        let fields: [Bound<'py, PyAny>; 14] = [
+            sol.x.into_pyarray(py).into_any(),
+            sol.y.into_pyarray(py).into_any(),
+            sol.y_box.into_pyarray(py).into_any(),
+            sol.status.as_str().into_pyobject(py)?.into_any(),
+            sol.objective.into_pyobject(py)?.into_any(),
+            sol.iterations.into_pyobject(py)?.into_any(),
+            sol.prim_res.into_pyobject(py)?.into_any(),
+            sol.dual_res.into_pyobject(py)?.into_any(),
+            sol.setup_time.into_pyobject(py)?.into_any(),
+            sol.solve_time.into_pyobject(py)?.into_any(),
+            PyBool::new(py, sol.polish == PolishStatus::Succeeded)
+                .to_owned()
+                .into_any(),
+            sol.rho.into_pyobject(py)?.into_any(),
+            certificate,
+            sol.message.into_pyobject(py)?.into_any(),
+        ];
+        PyTuple::new(py, fields)
     }
 
     fn update_q(&mut self, q: &Bound<'_, PyAny>) -> PyResult<()> {
