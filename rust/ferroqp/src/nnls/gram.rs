@@ -122,6 +122,21 @@ impl GramFactor {
         true
     }
 
+    /// A lower bound on the condition number of the Gram matrix, `(max L_ii / min L_ii)²`.
+    pub(super) fn condition_estimate(&self) -> f64 {
+        let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
+        for i in 0..self.len {
+            let d = self.at(i, i);
+            lo = lo.min(d);
+            hi = hi.max(d);
+        }
+        if self.len == 0 {
+            1.0
+        } else {
+            (hi / lo) * (hi / lo)
+        }
+    }
+
     /// Solves `L Lᵀ x = b` in place (`b` has length `len`).
     pub(super) fn solve(&self, b: &mut [f64]) {
         self.solve_lower(b);

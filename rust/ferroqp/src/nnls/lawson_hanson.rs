@@ -1,10 +1,10 @@
 //! Lawson–Hanson active set for `min ‖E y + f‖² s.t. y ≥ 0`, `E_k = [s_k M_kᵀ; d_k]`,
 //! `f = [0; 1]` (Lawson & Hanson 1974, ch. 23), on the Gram factor of the passive columns.
 //!
-//! The normal equations square the conditioning of the passive columns, so every
-//! least-squares solve takes one step of iterative refinement with the residual computed
-//! from the columns themselves (corrected semi-normal equations); that recovers QR accuracy
-//! at Cholesky cost. The dual vector `w = −Eᵀr` is, up to the factor `r_last`, the constraint
+//! The normal equations square the conditioning of the passive columns, so a least-squares
+//! solve on an ill-conditioned passive set takes one step of iterative refinement with the
+//! residual computed from the columns themselves (corrected semi-normal equations); that
+//! recovers QR accuracy at Cholesky cost. The dual vector `w = −Eᵀr` is, up to the factor `r_last`, the constraint
 //! violation of the current LDP point, which is what the entering tolerance is set against.
 
 use super::gram::GramFactor;
@@ -15,6 +15,12 @@ use std::time::Instant;
 
 /// Relative decrease of the NNLS objective that counts as progress.
 const PROGRESS: f64 = 1e-14;
+/// The least-squares solves take their refinement step only when the Gram matrix's condition
+/// number, estimated from its factor's diagonal, exceeds this: below it the normal
+/// equations' relative error is about this times the unit roundoff (1e-12), and the step
+/// was 12 % of a small MPC solve. The point the solve returns is refined against the true
+/// constraints either way (`Nnls::refine`).
+const REFINE_ABOVE_CONDITION: f64 = 1e4;
 /// Times the blocked candidates are released when only they remain violated.
 const MAX_RELEASES: usize = 3;
 
@@ -127,6 +133,9 @@ impl ActiveSet {
             *z = -ldp.d[k];
         }
         self.gram.solve(&mut self.z[..len]);
+        if self.gram.condition_estimate() <= REFINE_ABOVE_CONDITION {
+            return;
+        }
         self.residual(ldp, true);
         for (c, &k) in self.col[..len].iter_mut().zip(&self.set) {
             let dot = dot(ldp.col(k / 2), &self.r_top);
