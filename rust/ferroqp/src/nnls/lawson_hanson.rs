@@ -4,8 +4,9 @@
 //! The normal equations square the conditioning of the passive columns, so a least-squares
 //! solve on an ill-conditioned passive set takes one step of iterative refinement with the
 //! residual computed from the columns themselves (corrected semi-normal equations); that
-//! recovers QR accuracy at Cholesky cost. The dual vector `w = −Eᵀr` is, up to the factor `r_last`, the constraint
-//! violation of the current LDP point, which is what the entering tolerance is set against.
+//! recovers QR accuracy at Cholesky cost. The dual vector `w = −Eᵀr` is, up to the factor
+//! `r_last`, the constraint violation of the current LDP point, which is what the entering
+//! tolerance is set against.
 
 use super::gram::GramFactor;
 use super::kernels::mat_t_vec;
