@@ -5,7 +5,7 @@
 //! contiguous columns and are compiled twice, for baseline x86-64 and for AVX2 with FMA,
 //! with the choice made at run time.
 
-/// Largest dimension handled here (faer above it; measured in `DenseCholesky`'s tests and
+/// Largest dimension handled here; faer above it (`cargo bench -p ferroqp --bench kernels`,
 /// BENCHMARKS.md, "Small dense kernels").
 pub(crate) const SMALL_DIM: usize = 64;
 
