@@ -245,6 +245,118 @@ fn triangle(upper: bool) -> Triangle {
     }
 }
 
+/// The method, settings and problem builder of a dense qpsolvers-form problem (`G x ≤ h`,
+/// `A x = b`, `lb ≤ x ≤ ub`), validated and stacked as `[−∞; b] ≤ [G; A] x ≤ [h; b]` in one
+/// pass over each array, with errors naming the qpsolvers argument. The builder runs
+/// without the GIL.
+#[allow(clippy::too_many_arguments)]
+fn dense_problem(
+    method: &str,
+    p: &Bound<'_, PyAny>,
+    q: &Bound<'_, PyAny>,
+    g: Option<&Bound<'_, PyAny>>,
+    h: Option<&Bound<'_, PyAny>>,
+    a: Option<&Bound<'_, PyAny>>,
+    b: Option<&Bound<'_, PyAny>>,
+    lb: Option<&Bound<'_, PyAny>>,
+    ub: Option<&Bound<'_, PyAny>>,
+    settings: &Bound<'_, PyDict>,
+) -> PyResult<(
+    Method,
+    Settings,
+    impl FnOnce() -> ferroqp::Result<Problem> + Send,
+)> {
+    let (method, s) = method_and_settings(method, settings)?;
+    let q = vec_arg("q", q)?;
+    let n = q.len();
+    if n == 0 {
+        return Err(problem_err("P", "the problem has no variables (n = 0)"));
+    }
+    // Each matrix is copied once into its DenseMatrix (no zeroing first) and checked for
+    // finiteness by one vectorized pass.
+    let p_arr = array2("P", p)?;
+    let [pr, pc] = p_arr.dims().into_pattern().into();
+    let mut p_data = Vec::with_capacity(pr * pc);
+    extend_rows(p_arr, &mut p_data);
+    // The length is right by construction: the only error left is a non-finite entry.
+    let p = DenseMatrix::new("P", pr, pc, p_data)
+        .map_err(|_| problem_err("P", "contains NaN or infinite entries"))?;
+    // [G; A] in one matrix; an error names the block it is in.
+    let (g, a) = (g.filter(|o| !o.is_none()), a.filter(|o| !o.is_none()));
+    let blocks = [("G", "h", g, false), ("A", "b", a, true)];
+    let mut arrays = Vec::with_capacity(2);
+    for (name, rhs_name, mat, equality) in blocks {
+        let Some(mat) = mat else {
+            let rhs = if equality { b } else { h };
+            if rhs.is_some_and(|o| !o.is_none()) {
+                return Err(problem_err(
+                    name,
+                    format!("`{rhs_name}` was given without `{name}`"),
+                ));
+            }
+            continue;
+        };
+        let arr = array2(name, mat)?;
+        let [r, c] = arr.dims().into_pattern().into();
+        if c != n {
+            return Err(problem_err(
+                name,
+                format!("has {c} columns, expected n = {n} (the length of `q`)"),
+            ));
+        }
+        let rhs_obj = if equality { b } else { h };
+        let Some(rhs_obj) = rhs_obj.filter(|o| !o.is_none()) else {
+            return Err(problem_err(
+                rhs_name,
+                format!("`{name}` was given without `{rhs_name}`"),
+            ));
+        };
+        let rhs = vec_arg(rhs_name, rhs_obj)?;
+        check_rhs(rhs_name, &rhs, r, name, equality)?;
+        arrays.push((name, arr, r, rhs, equality));
+    }
+    let m: usize = arrays.iter().map(|t| t.2).sum();
+    let mut l = Vec::with_capacity(m);
+    let mut u = Vec::with_capacity(m);
+    let constraints = if m > 0 {
+        let mut stacked = Vec::with_capacity(m * n);
+        for (_, arr, r, rhs, equality) in &arrays {
+            extend_rows(arr, &mut stacked);
+            if *equality {
+                l.extend_from_slice(rhs);
+            } else {
+                l.resize(l.len() + r, f64::NEG_INFINITY);
+            }
+            u.extend_from_slice(rhs);
+        }
+        // One finiteness pass over the stack; on failure, the block it failed in.
+        let stacked = DenseMatrix::new("A", m, n, stacked).map_err(|e| {
+            arrays
+                .iter()
+                .find(|(_, arr, ..)| {
+                    let mut v = Vec::new();
+                    extend_rows(arr, &mut v);
+                    !v.iter().all(|x| x.is_finite())
+                })
+                .map_or_else(
+                    || to_py(e),
+                    |(name, ..)| problem_err(name, "contains NaN or infinite entries"),
+                )
+        })?;
+        Some(stacked)
+    } else {
+        None
+    };
+    let (lb, ub) = (opt_vec("lb", lb)?, opt_vec("ub", ub)?);
+    Ok((method, s, move || {
+        let mut pr = Problem::new(Matrix::Dense(p), Triangle::Full, q)?;
+        if let Some(a) = constraints {
+            pr = pr.with_constraints(Matrix::Dense(a), Some(l), Some(u))?;
+        }
+        pr.with_bounds(lb, ub)
+    }))
+}
+
 /// What `CoreSolver.dense_x` returns: the status name and x.
 type StatusAndX<'py> = (&'static str, Bound<'py, PyArray1<f64>>);
 
@@ -325,10 +437,7 @@ impl CoreSolver {
         })
     }
 
-    /// A dense problem in qpsolvers form (`G x ≤ h`, `A x = b`, `lb ≤ x ≤ ub`), validated
-    /// and stacked as `[−∞; b] ≤ [G; A] x ≤ [h; b]` in one pass over each array, with
-    /// errors naming the qpsolvers argument. The fast path of `solve_qp` for float64
-    /// numpy input.
+    /// A solver for a dense problem in qpsolvers form (see `dense_problem`).
     #[staticmethod]
     #[pyo3(signature = (method, p, q, g, h, a, b, lb, ub, settings))]
     #[allow(clippy::too_many_arguments)]
@@ -345,98 +454,11 @@ impl CoreSolver {
         ub: Option<&Bound<'_, PyAny>>,
         settings: &Bound<'_, PyDict>,
     ) -> PyResult<Self> {
-        let (method, s) = method_and_settings(method, settings)?;
-        let q = vec_arg("q", q)?;
-        let n = q.len();
-        if n == 0 {
-            return Err(problem_err("P", "the problem has no variables (n = 0)"));
-        }
-        // Each matrix is copied once into its DenseMatrix (no zeroing first) and checked for
-        // finiteness by one vectorized pass.
-        let p_arr = array2("P", p)?;
-        let [pr, pc] = p_arr.dims().into_pattern().into();
-        let mut p_data = Vec::with_capacity(pr * pc);
-        extend_rows(p_arr, &mut p_data);
-        // The length is right by construction: the only error left is a non-finite entry.
-        let p = DenseMatrix::new("P", pr, pc, p_data)
-            .map_err(|_| problem_err("P", "contains NaN or infinite entries"))?;
-        // [G; A] in one matrix; an error names the block it is in.
-        let (g, a) = (g.filter(|o| !o.is_none()), a.filter(|o| !o.is_none()));
-        let blocks = [("G", "h", g, false), ("A", "b", a, true)];
-        let mut arrays = Vec::with_capacity(2);
-        for (name, rhs_name, mat, equality) in blocks {
-            let Some(mat) = mat else {
-                let rhs = if equality { b } else { h };
-                if rhs.is_some_and(|o| !o.is_none()) {
-                    return Err(problem_err(
-                        name,
-                        format!("`{rhs_name}` was given without `{name}`"),
-                    ));
-                }
-                continue;
-            };
-            let arr = array2(name, mat)?;
-            let [r, c] = arr.dims().into_pattern().into();
-            if c != n {
-                return Err(problem_err(
-                    name,
-                    format!("has {c} columns, expected n = {n} (the length of `q`)"),
-                ));
-            }
-            let rhs_obj = if equality { b } else { h };
-            let Some(rhs_obj) = rhs_obj.filter(|o| !o.is_none()) else {
-                return Err(problem_err(
-                    rhs_name,
-                    format!("`{name}` was given without `{rhs_name}`"),
-                ));
-            };
-            let rhs = vec_arg(rhs_name, rhs_obj)?;
-            check_rhs(rhs_name, &rhs, r, name, equality)?;
-            arrays.push((name, arr, r, rhs, equality));
-        }
-        let m: usize = arrays.iter().map(|t| t.2).sum();
-        let mut l = Vec::with_capacity(m);
-        let mut u = Vec::with_capacity(m);
-        let constraints = if m > 0 {
-            let mut stacked = Vec::with_capacity(m * n);
-            for (_, arr, r, rhs, equality) in &arrays {
-                extend_rows(arr, &mut stacked);
-                if *equality {
-                    l.extend_from_slice(rhs);
-                } else {
-                    l.resize(l.len() + r, f64::NEG_INFINITY);
-                }
-                u.extend_from_slice(rhs);
-            }
-            // One finiteness pass over the stack; on failure, the block it failed in.
-            let stacked = DenseMatrix::new("A", m, n, stacked).map_err(|e| {
-                arrays
-                    .iter()
-                    .find(|(_, arr, ..)| {
-                        let mut v = Vec::new();
-                        extend_rows(arr, &mut v);
-                        !v.iter().all(|x| x.is_finite())
-                    })
-                    .map_or_else(
-                        || to_py(e),
-                        |(name, ..)| problem_err(name, "contains NaN or infinite entries"),
-                    )
-            })?;
-            Some(stacked)
-        } else {
-            None
-        };
-        let (lb, ub) = (opt_vec("lb", lb)?, opt_vec("ub", ub)?);
-        Self::build(py, method, s, || {
-            let mut pr = Problem::new(Matrix::Dense(p), Triangle::Full, q)?;
-            if let Some(a) = constraints {
-                pr = pr.with_constraints(Matrix::Dense(a), Some(l), Some(u))?;
-            }
-            pr.with_bounds(lb, ub)
-        })
+        let (method, s, make) = dense_problem(method, p, q, g, h, a, b, lb, ub, settings)?;
+        Self::build(py, method, s, make)
     }
 
-    /// `dense_qp` and `solve` in one call, returning only `(status, x)`: the path of
+    /// `dense_qp` and `solve` in one call, returning only `(status, x)`: the fast path of
     /// `solve_qp`, which needs nothing else (no result dict, no multiplier arrays). `None`
     /// when an argument is not a float64 numpy array of the right dimension (or `None`),
     /// for the caller's general path.
@@ -466,9 +488,17 @@ impl CoreSolver {
         {
             return Ok(None);
         }
-        let mut core = Self::dense_qp(py, method, p, q, g, h, a, b, lb, ub, settings)?;
-        let inner = &mut core.inner;
-        let sol = py.detach(|| guarded(|| inner.solve()))?;
+        let (method, s, make) = dense_problem(method, p, q, g, h, a, b, lb, ub, settings)?;
+        // Setup and solve in one release of the GIL.
+        let sol = py
+            .detach(|| {
+                guarded(|| {
+                    make()
+                        .and_then(|pr| Solver::new(method, pr, s))
+                        .map(|mut sv| sv.solve())
+                })
+            })?
+            .map_err(to_py)?;
         Ok(Some((sol.status.as_str(), sol.x.into_pyarray(py))))
     }
 
