@@ -1,7 +1,8 @@
-//! Dense Cholesky through faer's in-place kernels: the workspace is sized once, so
-//! refactoring and solving never allocate.
+//! Dense Cholesky: small matrices through this crate's kernels (`small`), larger ones through
+//! faer's in-place kernels; the workspace is sized once, so refactoring and solving never
+//! allocate.
 
-use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
+use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::cholesky::llt::{factor, solve};
 use faer::{Conj, Mat, MatMut, MatRef, Par};
 
@@ -16,11 +17,19 @@ pub struct NotPositiveDefinite;
 
 /// Cholesky factor `M = L Lᵀ` of a dense symmetric positive-definite matrix.
 pub struct DenseCholesky {
-    l: Mat<f64>,
-    /// Reciprocals of L's diagonal (the small kernels only).
-    inv_diag: Vec<f64>,
-    buf: MemBuffer,
+    n: usize,
+    l: Storage,
     par: Par,
+}
+
+/// Column-major storage of the matrix and its factor.
+enum Storage {
+    /// Up to [`small::SMALL_DIM`]: contiguous columns for the small kernels, with the
+    /// reciprocals of L's diagonal (a plain allocation: faer's aligned one cost more than the
+    /// factorization at n = 10).
+    Small { l: Vec<f64>, inv_diag: Vec<f64> },
+    /// Above it: faer's matrix and the scratch of its kernels.
+    Large { l: Mat<f64>, buf: MemBuffer },
 }
 
 pub(crate) fn parallelism(dim: usize) -> Par {
@@ -31,58 +40,52 @@ pub(crate) fn parallelism(dim: usize) -> Par {
     }
 }
 
-/// The column-major storage of `m` and its column stride.
-fn col_major(m: &Mat<f64>) -> (&[f64], usize) {
-    let (n, cs) = (m.ncols(), m.col_stride() as usize);
-    let len = if n == 0 { 0 } else { cs * (n - 1) + m.nrows() };
-    // SAFETY: a Mat owns col_stride × ncols entries from its (aligned, non-null) pointer.
-    (unsafe { std::slice::from_raw_parts(m.as_ptr(), len) }, cs)
-}
-
-fn col_major_mut(m: &mut Mat<f64>) -> (&mut [f64], usize) {
-    let (n, cs) = (m.ncols(), m.col_stride() as usize);
-    let len = if n == 0 { 0 } else { cs * (n - 1) + m.nrows() };
-    // SAFETY: as in `col_major`, borrowed mutably through `m`.
-    (
-        unsafe { std::slice::from_raw_parts_mut(m.as_ptr_mut(), len) },
-        cs,
-    )
-}
-
 impl DenseCholesky {
     pub fn new(n: usize) -> Self {
         let par = parallelism(n);
-        // The small kernels need no scratch.
-        let req = if n <= small::SMALL_DIM {
-            StackReq::EMPTY
+        let l = if n <= small::SMALL_DIM {
+            Storage::Small {
+                l: vec![0.0; n * n],
+                inv_diag: vec![0.0; n],
+            }
         } else {
-            factor::cholesky_in_place_scratch::<f64>(n, par, Default::default())
-                .or(solve::solve_in_place_scratch::<f64>(n, 1, par))
+            let req = factor::cholesky_in_place_scratch::<f64>(n, par, Default::default())
+                .or(solve::solve_in_place_scratch::<f64>(n, 1, par));
+            Storage::Large {
+                l: Mat::zeros(n, n),
+                buf: MemBuffer::new(req),
+            }
         };
-        Self {
-            l: Mat::zeros(n, n),
-            inv_diag: if n <= small::SMALL_DIM {
-                vec![0.0; n]
-            } else {
-                Vec::new()
-            },
-            buf: MemBuffer::new(req),
-            par,
-        }
+        Self { n, l, par }
     }
 
     pub fn dim(&self) -> usize {
-        self.l.nrows()
+        self.n
     }
 
     /// Storage for the matrix to factor; only the lower triangle is read.
     pub fn matrix_mut(&mut self) -> MatMut<'_, f64> {
-        self.l.as_mut()
+        let n = self.n;
+        match &mut self.l {
+            Storage::Small { l, .. } => MatMut::from_column_major_slice_mut(l, n, n),
+            Storage::Large { l, .. } => l.as_mut(),
+        }
     }
 
     /// The factor `L` after [`Self::factor`] (lower triangle; the upper part is stale).
     pub fn l(&self) -> MatRef<'_, f64> {
-        self.l.as_ref()
+        match &self.l {
+            Storage::Small { l, .. } => MatRef::from_column_major_slice(l, self.n, self.n),
+            Storage::Large { l, .. } => l.as_ref(),
+        }
+    }
+
+    /// Column `j` of the storage.
+    fn col(&self, j: usize) -> &[f64] {
+        match &self.l {
+            Storage::Small { l, .. } => &l[j * self.n..(j + 1) * self.n],
+            Storage::Large { l, .. } => l.col_as_slice(j),
+        }
     }
 
     /// The lower bandwidth of `L` after [`Self::factor`]: the largest `i − j` with
@@ -91,7 +94,7 @@ impl DenseCholesky {
         let n = self.dim();
         (0..n)
             .map(|j| {
-                let col = &self.l.col_as_slice(j)[j..];
+                let col = &self.col(j)[j..];
                 col.iter().rposition(|&v| v != 0.0).unwrap_or(0)
             })
             .max()
@@ -111,7 +114,7 @@ impl DenseCholesky {
                 .min();
             let Some(first) = first else { continue };
             for j in first..n {
-                let col = self.l.col_as_slice(j);
+                let col = self.col(j);
                 let inv = 1.0 / col[j];
                 let end = n.min(j + bw + 1);
                 for x in block.chunks_exact_mut(n) {
@@ -127,67 +130,65 @@ impl DenseCholesky {
 
     /// Factors the matrix last written through [`Self::matrix_mut`], in place.
     pub fn factor(&mut self) -> Result<(), NotPositiveDefinite> {
-        let n = self.dim();
-        if n <= small::SMALL_DIM {
-            let (a, cs) = col_major_mut(&mut self.l);
-            return small::cholesky(a, n, cs, &mut self.inv_diag)
-                .then_some(())
-                .ok_or(NotPositiveDefinite);
-        }
-        let stack = MemStack::new(&mut self.buf);
-        factor::cholesky_in_place(
-            self.l.as_mut(),
-            Default::default(),
-            self.par,
-            stack,
-            Default::default(),
-        )
-        .map(|_| ())
-        .map_err(|_| NotPositiveDefinite)
+        let n = self.n;
+        let ok = match &mut self.l {
+            Storage::Small { l, inv_diag } => small::cholesky(l, n, n, inv_diag),
+            Storage::Large { l, buf } => factor::cholesky_in_place(
+                l.as_mut(),
+                Default::default(),
+                self.par,
+                MemStack::new(buf),
+                Default::default(),
+            )
+            .is_ok(),
+        };
+        ok.then_some(()).ok_or(NotPositiveDefinite)
     }
 
     /// Solves `L Lᵀ x = b` in place.
     pub fn solve(&mut self, b: &mut [f64]) {
-        let n = self.dim();
-        if n <= small::SMALL_DIM {
-            let (l, cs) = col_major(&self.l);
-            small::solve_l(l, n, cs, &self.inv_diag, b);
-            small::solve_lt(l, n, cs, &self.inv_diag, b);
-            return;
+        let n = self.n;
+        match &mut self.l {
+            Storage::Small { l, inv_diag } => {
+                small::solve_l(l, n, n, inv_diag, b);
+                small::solve_lt(l, n, n, inv_diag, b);
+            }
+            Storage::Large { l, buf } => {
+                let rhs = MatMut::from_column_major_slice_mut(b, n, 1);
+                let stack = MemStack::new(buf);
+                solve::solve_in_place_with_conj(l.as_ref(), Conj::No, rhs, self.par, stack);
+            }
         }
-        let rhs = MatMut::from_column_major_slice_mut(b, n, 1);
-        let stack = MemStack::new(&mut self.buf);
-        solve::solve_in_place_with_conj(self.l.as_ref(), Conj::No, rhs, self.par, stack);
     }
 
     /// Solves `Lᵀ x = b` in place (used to apply `L⁻ᵀ`).
     pub fn solve_lt(&mut self, b: &mut [f64]) {
-        let n = self.dim();
-        if n <= small::SMALL_DIM {
-            let (l, cs) = col_major(&self.l);
-            return small::solve_lt(l, n, cs, &self.inv_diag, b);
+        let n = self.n;
+        match &self.l {
+            Storage::Small { l, inv_diag } => small::solve_lt(l, n, n, inv_diag, b),
+            Storage::Large { l, .. } => {
+                faer::linalg::triangular_solve::solve_upper_triangular_in_place(
+                    l.as_ref().transpose(),
+                    MatMut::from_column_major_slice_mut(b, n, 1),
+                    self.par,
+                )
+            }
         }
-        let rhs = MatMut::from_column_major_slice_mut(b, n, 1);
-        faer::linalg::triangular_solve::solve_upper_triangular_in_place(
-            self.l.as_ref().transpose(),
-            rhs,
-            self.par,
-        );
     }
 
     /// Solves `L x = b` in place (used to apply `L⁻¹`).
     pub fn solve_l(&mut self, b: &mut [f64]) {
-        let n = self.dim();
-        if n <= small::SMALL_DIM {
-            let (l, cs) = col_major(&self.l);
-            return small::solve_l(l, n, cs, &self.inv_diag, b);
+        let n = self.n;
+        match &self.l {
+            Storage::Small { l, inv_diag } => small::solve_l(l, n, n, inv_diag, b),
+            Storage::Large { l, .. } => {
+                faer::linalg::triangular_solve::solve_lower_triangular_in_place(
+                    l.as_ref(),
+                    MatMut::from_column_major_slice_mut(b, n, 1),
+                    self.par,
+                )
+            }
         }
-        let rhs = MatMut::from_column_major_slice_mut(b, n, 1);
-        faer::linalg::triangular_solve::solve_lower_triangular_in_place(
-            self.l.as_ref(),
-            rhs,
-            self.par,
-        );
     }
 }
 
