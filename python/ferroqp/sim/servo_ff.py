@@ -87,12 +87,22 @@ def contact_forces(
     return out
 
 
-def static_torques(robot: G1, kin: mujoco.MjData, contacts: list[Contact]) -> FloatArray:
-    """Joint torques ``g(q) − Σ J_fᵀ F_f`` holding the copy against gravity on its contacts."""
-    m = robot.model
+def gravity_torques(robot: G1, kin: mujoco.MjData) -> FloatArray:
+    """Generalized gravity forces ``g(q)`` of the copy (MuJoCo's bias force at rest); leaves
+    its velocities at zero."""
     kin.qvel[:] = 0.0
-    tau = np.zeros(m.nv)
-    mujoco.mj_rne(m, kin, 0, tau)
+    grav = np.zeros(robot.model.nv)
+    mujoco.mj_rne(robot.model, kin, 0, grav)
+    return grav
+
+
+def static_torques(
+    robot: G1, kin: mujoco.MjData, contacts: list[Contact], grav: FloatArray
+) -> FloatArray:
+    """Joint torques ``g(q) − Σ J_fᵀ F_f`` holding the copy against gravity on its contacts,
+    from ``grav`` of :func:`gravity_torques`."""
+    m = robot.model
+    tau = grav.copy()
     jp = np.zeros((3, m.nv))
     for b, point, force in contacts:
         mujoco.mj_jac(m, kin, jp, None, point, b)
@@ -101,20 +111,25 @@ def static_torques(robot: G1, kin: mujoco.MjData, contacts: list[Contact]) -> Fl
 
 
 def swing_inertia(
-    robot: G1, kin: mujoco.MjData, qdot: FloatArray, qacc: FloatArray, swinging: str | None
+    robot: G1,
+    kin: mujoco.MjData,
+    qdot: FloatArray,
+    qacc: FloatArray,
+    swinging: str | None,
+    grav: FloatArray,
 ) -> FloatArray:
     """Inertial joint torques ``M q̈ + C q̇`` of the copy's motion, on the swing leg only (on
-    the support leg the contact carries them; measured, whole-body they made it worse)."""
+    the support leg the contact carries them; measured, whole-body they made it worse), with
+    ``grav`` of :func:`gravity_torques` taken out of MuJoCo's inverse dynamics."""
     m = robot.model
     out = np.zeros(m.nu)
     if swinging is None:
         return out
-    full, grav = np.zeros(m.nv), np.zeros(m.nv)
+    full = np.zeros(m.nv)
     kin.qvel[:] = qdot
     kin.qacc[:] = qacc
     mujoco.mj_rne(m, kin, 1, full)
     kin.qvel[:] = 0.0
-    mujoco.mj_rne(m, kin, 0, grav)
     leg = slice(0, 6) if swinging == "left" else slice(6, 12)
     out[leg] = (full - grav)[6:][leg]
     return out

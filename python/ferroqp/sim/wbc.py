@@ -24,7 +24,7 @@ import numpy as np
 import numpy.typing as npt
 
 from .g1 import G1
-from .servo_ff import AnkleDamping, contact_forces, static_torques, swing_inertia
+from .servo_ff import AnkleDamping, contact_forces, gravity_torques, static_torques, swing_inertia
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -172,10 +172,11 @@ class WholeBodyKinematics:
         damping_ff = self._kv_over_kp * qdot[6:]
         qacc, self._qdot = (qdot - self._qdot) / dt, qdot
         contacts = contact_forces(r, d, targets.com_acc, targets.zmp, targets.load)
-        tau = static_torques(r, d, contacts)
+        grav = gravity_torques(r, d)  # one gravity pass for both feedforward terms
+        tau = static_torques(r, d, contacts, grav)
         offset = np.zeros(m.nu)
         if targets.zmp is not None:  # walking: the plan's contact forces are known
             swinging = [s for s, w in (targets.load or {}).items() if w <= 0.0]
-            tau += swing_inertia(r, d, qdot, qacc, swinging[0] if swinging else None)
+            tau += swing_inertia(r, d, qdot, qacc, swinging[0] if swinging else None, grav)
             offset = self.ankles.update(contacts, dt)
         return self.q_cmd + damping_ff + tau / self._kp + offset
