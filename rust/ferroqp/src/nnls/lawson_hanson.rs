@@ -127,7 +127,8 @@ impl ActiveSet {
         self.r_last = last;
     }
 
-    /// Least squares on the passive columns into `z`, with one refinement step.
+    /// Least squares on the passive columns into `z`, with one refinement step when they are
+    /// ill-conditioned (see [`REFINE_ABOVE_CONDITION`]).
     fn solve_ls(&mut self, ldp: &Ldp) {
         let len = self.set.len();
         for (z, &k) in self.z[..len].iter_mut().zip(&self.set) {
@@ -238,6 +239,8 @@ impl ActiveSet {
             self.gram.reserve();
         }
         let mut releases = 0;
+        // Whether r is that of the current y: each step ends by computing it.
+        let mut current = false;
         loop {
             if self.changes >= max_changes {
                 return Outcome::IterationLimit;
@@ -245,7 +248,10 @@ impl ActiveSet {
             if deadline.is_some_and(|t| Instant::now() > t) {
                 return Outcome::TimeLimit;
             }
-            self.residual(ldp, false);
+            if !current {
+                self.residual(ldp, false);
+            }
+            current = true;
             if self.set.is_empty() {
                 self.mr.fill(0.0); // r_top = 0
             } else {
@@ -253,8 +259,8 @@ impl ActiveSet {
             }
             let mut best = None;
             let mut best_w = 0.0;
-            for k in 0..ldp.allowed.len() {
-                if !ldp.allowed[k] || self.in_set[k] || self.blocked[k] {
+            for &k in &ldp.candidates {
+                if self.in_set[k] || self.blocked[k] {
                     continue;
                 }
                 let w = -(sign(k) * self.mr[k / 2] + ldp.d[k] * self.r_last);
@@ -264,7 +270,7 @@ impl ActiveSet {
                 }
             }
             let Some(k) = best else {
-                let stuck = (0..ldp.allowed.len()).any(|k| {
+                let stuck = ldp.candidates.iter().any(|&k| {
                     self.blocked[k]
                         && !self.in_set[k]
                         && -(sign(k) * self.mr[k / 2] + ldp.d[k] * self.r_last)
@@ -285,7 +291,7 @@ impl ActiveSet {
                 self.blocked[k] = true;
                 // An exchange that failed after its removal leaves y off the least-squares
                 // point of the smaller set.
-                self.restore(ldp);
+                self.restore(ldp); // ends with the residual
                 continue;
             }
             self.inner(ldp, k);

@@ -62,6 +62,8 @@ pub(super) struct Ldp {
     pub(super) sb: Vec<f64>,
     /// Per candidate: a finite bound on a nonzero row.
     pub(super) allowed: Vec<bool>,
+    /// The allowed candidates, in order (the active set's scans skip the others).
+    pub(super) candidates: Vec<usize>,
     /// Per candidate: `d_k / δ`; before `M` is formed, the slack of `−Q⁻¹c` in the
     /// problem's units (`ν_r d_k`, with δ = 1).
     pub(super) d: Vec<f64>,
@@ -130,6 +132,7 @@ impl Ldp {
             bound: vec![0.0; 2 * rows],
             sb: vec![0.0; 2 * rows],
             allowed: vec![false; 2 * rows],
+            candidates: Vec::with_capacity(2 * rows),
             d: vec![0.0; 2 * rows],
             delta: 1.0,
             thr: vec![0.0; 2 * rows],
@@ -268,6 +271,9 @@ impl Ldp {
             self.allowed[2 * r] = self.nonzero[r] && hi.is_finite();
             self.allowed[2 * r + 1] = self.nonzero[r] && lo.is_finite();
         }
+        self.candidates.clear();
+        self.candidates
+            .extend((0..self.allowed.len()).filter(|&k| self.allowed[k]));
     }
 
     fn normalize_bounds(&mut self) {
