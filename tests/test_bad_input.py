@@ -394,3 +394,24 @@ def test_fast_path_names_the_block_of_a_bad_entry():
     d["G"] = _nan_at(d["G"], 1, 0, np.inf)
     with pytest.raises(InvalidProblem, match=r"`G`"):
         ferroqp.solve_qp(**d)
+
+
+def test_unhashable_solver_name_is_a_settings_error():
+    with pytest.raises(ferroqp.InvalidSettingsError, match="solver"):
+        ferroqp.solve_qp(**base(), solver=["nnls"])
+
+
+@pytest.mark.parametrize("method", ferroqp.METHODS)
+def test_misaligned_arrays_are_read_as_their_values(method):
+    # numpy allows float64 arrays at odd addresses; the core reads an aligned copy of them.
+    kwargs = base()
+    aligned = ferroqp.solve_qp(**kwargs, solver=method, eps_abs=1e-9, eps_rel=0.0)
+    for key in ("q", "h", "P"):
+        value = kwargs[key]
+        buf = bytearray(value.nbytes + 1)
+        odd = np.frombuffer(buf, dtype=np.float64, offset=1, count=value.size)
+        odd = odd.reshape(value.shape)
+        odd[...] = value
+        assert not odd.flags.aligned
+        x = ferroqp.solve_qp(**{**kwargs, key: odd}, solver=method, eps_abs=1e-9, eps_rel=0.0)
+        np.testing.assert_array_equal(x, aligned)

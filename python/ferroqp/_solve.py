@@ -386,7 +386,7 @@ def solve_qp(
     if initvals is None:
         # The common case, float64 numpy data and one method, in one call into the core,
         # which returns None for any other input (handled below, with the same errors).
-        method = solver if solver in _METHODS else None
+        method = solver if isinstance(solver, str) and solver in _METHODS else None
         if solver == "auto" and _fast_dense(P, q, G, h, A, b, lb, ub):
             method, budget = _dense_auto(q.shape[0], G, A, lb, ub, settings)
             method = None if budget is not None else method

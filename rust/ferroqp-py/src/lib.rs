@@ -60,16 +60,21 @@ pub(crate) fn vec_arg(arg: &'static str, obj: &Bound<'_, PyAny>) -> PyResult<Vec
         ))
     })?;
     let mut out = Vec::with_capacity(arr.len());
-    extend_rows(arr, &mut out);
+    extend_rows(arr, &mut out)?;
     Ok(out)
 }
 
 /// Appends the entries of a float64 array to `out` in row-major order, whatever its
 /// strides, without rust-numpy's borrow registry (a lookup and an update per array, a
 /// measurable part of a solve at n = 10).
-fn extend_rows<D: Dimension>(arr: &Bound<'_, PyArray<f64, D>>, out: &mut Vec<f64>) {
-    // SAFETY: the entries are copied out at once with the GIL held, and this module never
-    // holds a mutable view of an array it was given.
+fn extend_rows<D: Dimension>(arr: &Bound<'_, PyArray<f64, D>>, out: &mut Vec<f64>) -> PyResult<()> {
+    if !arr.is_aligned() {
+        // A view of misaligned memory is undefined behaviour: read numpy's aligned copy.
+        let copy = arr.call_method0("copy")?;
+        return extend_rows(copy.cast::<PyArray<f64, D>>()?, out);
+    }
+    // SAFETY: the array is aligned, its entries are copied out at once with the GIL held,
+    // and this module never holds a mutable view of an array it was given.
     let view = unsafe { arr.as_array() };
     // ndarray's `as_slice` is Some for row-major (standard) layout only; numpy's
     // `PyReadonlyArray::as_slice` would also hand out a Fortran-ordered buffer as is.
@@ -77,6 +82,7 @@ fn extend_rows<D: Dimension>(arr: &Bound<'_, PyArray<f64, D>>, out: &mut Vec<f64
         Some(s) => out.extend_from_slice(s),
         None => out.extend(view.iter().copied()),
     }
+    Ok(())
 }
 
 pub(crate) fn opt_vec(
@@ -130,7 +136,7 @@ fn matrix_arg(arg: &'static str, spec: &Bound<'_, PyAny>) -> PyResult<Matrix> {
             })?;
             let [r, c] = arr.dims().into_pattern().into();
             let mut data = Vec::with_capacity(r * c);
-            extend_rows(arr, &mut data);
+            extend_rows(arr, &mut data)?;
             DenseMatrix::new(arg, r, c, data)
                 .map(Matrix::Dense)
                 .map_err(to_py)
@@ -266,7 +272,25 @@ fn dense_problem(
     Settings,
     impl FnOnce() -> ferroqp::Result<Problem> + Send,
 )> {
-    let (method, s) = method_and_settings(method, settings)?;
+    // The checks in the order of `solve_qp`'s general path: pairs, data, settings.
+    let present = |o: Option<&Bound<'_, PyAny>>| o.is_some_and(|o| !o.is_none());
+    for (mat, rhs, m_name, r_name) in [(g, h, "G", "h"), (a, b, "A", "b")] {
+        match (present(mat), present(rhs)) {
+            (true, false) => {
+                return Err(problem_err(
+                    r_name,
+                    format!("`{m_name}` was given without `{r_name}`"),
+                ))
+            }
+            (false, true) => {
+                return Err(problem_err(
+                    m_name,
+                    format!("`{r_name}` was given without `{m_name}`"),
+                ))
+            }
+            _ => {}
+        }
+    }
     let q = vec_arg("q", q)?;
     let n = q.len();
     if n == 0 {
@@ -277,25 +301,20 @@ fn dense_problem(
     let p_arr = array2("P", p)?;
     let [pr, pc] = p_arr.dims().into_pattern().into();
     let mut p_data = Vec::with_capacity(pr * pc);
-    extend_rows(p_arr, &mut p_data);
+    extend_rows(p_arr, &mut p_data)?;
     // The length is right by construction: the only error left is a non-finite entry.
     let p = DenseMatrix::new("P", pr, pc, p_data)
         .map_err(|_| problem_err("P", "contains NaN or infinite entries"))?;
-    // [G; A] in one matrix; an error names the block it is in.
-    let (g, a) = (g.filter(|o| !o.is_none()), a.filter(|o| !o.is_none()));
-    let blocks = [("G", "h", g, false), ("A", "b", a, true)];
+    // [G; A] in one matrix; an error names the block it is in. (Each matrix comes with its
+    // right-hand side, as checked above.)
+    let (gh, ab) = (
+        g.zip(h).filter(|_| present(g)),
+        a.zip(b).filter(|_| present(a)),
+    );
+    let blocks = [("G", "h", gh, false), ("A", "b", ab, true)];
     let mut arrays = Vec::with_capacity(2);
-    for (name, rhs_name, mat, equality) in blocks {
-        let Some(mat) = mat else {
-            let rhs = if equality { b } else { h };
-            if rhs.is_some_and(|o| !o.is_none()) {
-                return Err(problem_err(
-                    name,
-                    format!("`{rhs_name}` was given without `{name}`"),
-                ));
-            }
-            continue;
-        };
+    for (name, rhs_name, pair, equality) in blocks {
+        let Some((mat, rhs_obj)) = pair else { continue };
         let arr = array2(name, mat)?;
         let [r, c] = arr.dims().into_pattern().into();
         if c != n {
@@ -304,13 +323,6 @@ fn dense_problem(
                 format!("has {c} columns, expected n = {n} (the length of `q`)"),
             ));
         }
-        let rhs_obj = if equality { b } else { h };
-        let Some(rhs_obj) = rhs_obj.filter(|o| !o.is_none()) else {
-            return Err(problem_err(
-                rhs_name,
-                format!("`{name}` was given without `{rhs_name}`"),
-            ));
-        };
         let rhs = vec_arg(rhs_name, rhs_obj)?;
         check_rhs(rhs_name, &rhs, r, name, equality)?;
         arrays.push((name, arr, r, rhs, equality));
@@ -321,7 +333,7 @@ fn dense_problem(
     let constraints = if m > 0 {
         let mut stacked = Vec::with_capacity(m * n);
         for (_, arr, r, rhs, equality) in &arrays {
-            extend_rows(arr, &mut stacked);
+            extend_rows(arr, &mut stacked)?;
             if *equality {
                 l.extend_from_slice(rhs);
             } else {
@@ -335,8 +347,7 @@ fn dense_problem(
                 .iter()
                 .find(|(_, arr, ..)| {
                     let mut v = Vec::new();
-                    extend_rows(arr, &mut v);
-                    !v.iter().all(|x| x.is_finite())
+                    extend_rows(arr, &mut v).is_ok() && !v.iter().all(|x| x.is_finite())
                 })
                 .map_or_else(
                     || to_py(e),
@@ -348,6 +359,7 @@ fn dense_problem(
         None
     };
     let (lb, ub) = (opt_vec("lb", lb)?, opt_vec("ub", ub)?);
+    let (method, s) = method_and_settings(method, settings)?;
     Ok((method, s, move || {
         let mut pr = Problem::new(Matrix::Dense(p), Triangle::Full, q)?;
         if let Some(a) = constraints {
@@ -459,7 +471,7 @@ impl CoreSolver {
     }
 
     /// `dense_qp` and `solve` in one call, returning only `(status, x)`: the fast path of
-    /// `solve_qp`, which needs nothing else (no result dict, no multiplier arrays). `None`
+    /// `solve_qp`, which needs nothing else (no other result field, no multipliers). `None`
     /// when an argument is not a float64 numpy array of the right dimension (or `None`),
     /// for the caller's general path.
     #[staticmethod]
@@ -478,8 +490,9 @@ impl CoreSolver {
         ub: Option<&Bound<'_, PyAny>>,
         settings: &Bound<'_, PyDict>,
     ) -> PyResult<Option<StatusAndX<'py>>> {
-        let vectors = [Some(q), h, b, lb, ub];
+        let vectors = [h, b, lb, ub];
         if !p.is_instance_of::<PyArray2<f64>>()
+            || !q.is_instance_of::<PyArray1<f64>>()
             || !g.is_none_or(|m| m.is_none() || m.is_instance_of::<PyArray2<f64>>())
             || !a.is_none_or(|m| m.is_none() || m.is_instance_of::<PyArray2<f64>>())
             || !vectors

@@ -9,7 +9,8 @@
 /// BENCHMARKS.md, "Small dense kernels").
 pub(crate) const SMALL_DIM: usize = 64;
 
-/// `a·b + c`, fused when the instruction exists (a call to libm's `fma` otherwise).
+/// `a·b + c`, fused (one rounding) in the AVX2 + FMA build, two roundings in the baseline
+/// one: the two builds' results differ in the last bits.
 #[inline(always)]
 fn madd<const FUSED: bool>(a: f64, b: f64, c: f64) -> f64 {
     if FUSED {
