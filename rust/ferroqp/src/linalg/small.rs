@@ -87,9 +87,11 @@ fn cholesky_kernel<const FUSED: bool>(
     true
 }
 
-/// Solves `L x = b` in place: column-oriented, an axpy per column. Each step waits for the
-/// last, so the diagonal is applied as its stored reciprocal (a multiplication, not a
-/// division, on that chain).
+/// Solves `L x = b` in place, column-oriented: columns go in blocks of four, solved one by
+/// one inside the block, then applied to the rows below in one pass (four updates per load
+/// and store of each entry, in column order: the same operations as one axpy per column).
+/// The diagonal is applied as its stored reciprocal (a multiplication, not a division, on
+/// the chain of steps that wait on each other).
 #[inline(always)]
 fn solve_l_kernel<const FUSED: bool>(
     l: &[f64],
@@ -98,19 +100,54 @@ fn solve_l_kernel<const FUSED: bool>(
     inv_diag: &[f64],
     x: &mut [f64],
 ) {
-    for j in 0..n {
-        let col = &l[j * cs + j..j * cs + n];
-        let xj = x[j] * inv_diag[j];
-        x[j] = xj;
-        let w = -xj;
-        for (v, &c) in x[j + 1..n].iter_mut().zip(&col[1..]) {
-            *v = madd::<FUSED>(w, c, *v);
+    let mut start = 0;
+    while start < n {
+        let end = (start + 4).min(n);
+        for j in start..end {
+            let xj = x[j] * inv_diag[j];
+            x[j] = xj;
+            for i in j + 1..end {
+                x[i] = madd::<FUSED>(-xj, l[j * cs + i], x[i]);
+            }
         }
+        let (head, below) = x[..n].split_at_mut(end);
+        let len = below.len();
+        if end - start == 4 {
+            let w: [f64; 4] = std::array::from_fn(|t| -head[start + t]);
+            let c: [&[f64]; 4] =
+                std::array::from_fn(|t| &l[(start + t) * cs + end..(start + t) * cs + end + len]);
+            for i in 0..len {
+                let v = madd::<FUSED>(w[0], c[0][i], below[i]);
+                let v = madd::<FUSED>(w[1], c[1][i], v);
+                let v = madd::<FUSED>(w[2], c[2][i], v);
+                below[i] = madd::<FUSED>(w[3], c[3][i], v);
+            }
+        }
+        start = end;
     }
 }
 
-/// Solves `Lᵀ x = b` in place: row `j` of `Lᵀ` is column `j` of `L`, a dot product each,
-/// with four accumulators (the diagonal as in [`solve_l_kernel`]).
+/// `Σ a_i b_i` with four accumulators.
+#[inline(always)]
+fn dot4<const FUSED: bool>(a: &[f64], b: &[f64]) -> f64 {
+    let mut acc = [0.0f64; 4];
+    let (mut ac, mut bc) = (a.chunks_exact(4), b.chunks_exact(4));
+    for (x, y) in (&mut ac).zip(&mut bc) {
+        for t in 0..4 {
+            acc[t] = madd::<FUSED>(x[t], y[t], acc[t]);
+        }
+    }
+    let mut dot = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+    for (&x, &y) in ac.remainder().iter().zip(bc.remainder()) {
+        dot = madd::<FUSED>(x, y, dot);
+    }
+    dot
+}
+
+/// Solves `Lᵀ x = b` in place: row `j` of `Lᵀ` is column `j` of `L`. Rows go in blocks of
+/// four from the bottom: the block's dot products with the rows already solved are
+/// independent of each other, and only the short sums inside the block wait on one another
+/// (one row at a time, each step waited on the full dot product of the last).
 #[inline(always)]
 fn solve_lt_kernel<const FUSED: bool>(
     l: &[f64],
@@ -119,22 +156,23 @@ fn solve_lt_kernel<const FUSED: bool>(
     inv_diag: &[f64],
     x: &mut [f64],
 ) {
-    for j in (0..n).rev() {
-        let col = &l[j * cs + j + 1..j * cs + n];
-        let rest = &x[j + 1..n];
-        let mut acc = [0.0f64; 4];
-        let mut cc = col.chunks_exact(4);
-        let mut rc = rest.chunks_exact(4);
-        for (c, r) in (&mut cc).zip(&mut rc) {
-            for t in 0..4 {
-                acc[t] = madd::<FUSED>(c[t], r[t], acc[t]);
+    let mut end = n;
+    while end > 0 {
+        let start = end.saturating_sub(4);
+        let (head, solved) = x[..n].split_at_mut(end);
+        let mut far = [0.0f64; 4];
+        for (r, f) in (start..end).zip(&mut far) {
+            *f = dot4::<FUSED>(&l[r * cs + end..r * cs + n], solved);
+        }
+        for r in (start..end).rev() {
+            let col = &l[r * cs..r * cs + end];
+            let mut v = head[r] - far[r - start];
+            for i in r + 1..end {
+                v = madd::<FUSED>(-col[i], head[i], v);
             }
+            head[r] = v * inv_diag[r];
         }
-        let mut dot = (acc[0] + acc[1]) + (acc[2] + acc[3]);
-        for (&c, &r) in cc.remainder().iter().zip(rc.remainder()) {
-            dot = madd::<FUSED>(c, r, dot);
-        }
-        x[j] = (x[j] - dot) * inv_diag[j];
+        end = start;
     }
 }
 
