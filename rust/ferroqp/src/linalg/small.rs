@@ -20,9 +20,28 @@ fn madd<const FUSED: bool>(a: f64, b: f64, c: f64) -> f64 {
     }
 }
 
-/// Left-looking Cholesky of the lower triangle, in place: column `j` takes the updates of
-/// columns `k < j` eight or four at a time (one load and store of column `j` for each
-/// group), then is scaled. False if a pivot is not positive (or NaN).
+/// Scales column `j` (its rows `j..`, in `cj`) by its pivot: false if the pivot is not
+/// positive (or NaN).
+#[inline(always)]
+fn finish_column(cj: &mut [f64], j: usize, inv_diag: &mut [f64]) -> bool {
+    let d = cj[0];
+    if d.is_nan() || d <= 0.0 {
+        return false;
+    }
+    let ljj = d.sqrt();
+    cj[0] = ljj;
+    let inv = 1.0 / ljj;
+    inv_diag[j] = inv;
+    for v in &mut cj[1..] {
+        *v *= inv;
+    }
+    true
+}
+
+/// Left-looking Cholesky of the lower triangle, in place. Columns go in pairs: both take the
+/// updates of the columns `k < j` four at a time in one pass (each load of a column `k`
+/// serves both), then `j` is scaled, `j + 1` takes its update from `j` and is scaled. False
+/// if a pivot is not positive (or NaN).
 #[inline(always)]
 fn cholesky_kernel<const FUSED: bool>(
     a: &mut [f64],
@@ -30,59 +49,69 @@ fn cholesky_kernel<const FUSED: bool>(
     cs: usize,
     inv_diag: &mut [f64],
 ) -> bool {
-    for j in 0..n {
+    let mut j = 0;
+    while j < n {
         let (left, right) = a.split_at_mut(j * cs);
-        let cj = &mut right[j..n];
         let col = |k: usize| &left[k * cs + j..k * cs + n];
-        let len = cj.len();
-        let mut k = 0;
-        // Eight columns at a time in two independent chains of four (equal lengths, so
-        // that the loop runs without bounds checks and vectorizes).
-        while k + 8 <= j {
-            let c: [&[f64]; 8] = std::array::from_fn(|t| &col(k + t)[..len]);
-            let w: [f64; 8] = std::array::from_fn(|t| -c[t][0]);
-            for i in 0..len {
-                let a = madd::<FUSED>(w[0], c[0][i], cj[i]);
-                let b = w[4] * c[4][i];
-                let a = madd::<FUSED>(w[1], c[1][i], a);
-                let b = madd::<FUSED>(w[5], c[5][i], b);
-                let a = madd::<FUSED>(w[2], c[2][i], a);
-                let b = madd::<FUSED>(w[6], c[6][i], b);
-                let a = madd::<FUSED>(w[3], c[3][i], a);
-                let b = madd::<FUSED>(w[7], c[7][i], b);
-                cj[i] = a + b;
+        let len = n - j;
+        if j + 1 == n {
+            let cj = &mut right[j..n];
+            for k in 0..j {
+                let ck = col(k);
+                let w = -ck[0];
+                for (v, &c) in cj.iter_mut().zip(ck) {
+                    *v = madd::<FUSED>(w, c, *v);
+                }
             }
-            k += 8;
+            return finish_column(cj, j, inv_diag);
         }
+        let (first, second) = right.split_at_mut(cs);
+        let (cj, cj1) = (&mut first[j..n], &mut second[j + 1..n]);
+        let mut k = 0;
         while k + 4 <= j {
             let c: [&[f64]; 4] = std::array::from_fn(|t| &col(k + t)[..len]);
-            let w: [f64; 4] = std::array::from_fn(|t| -c[t][0]);
-            for i in 0..len {
-                let v = madd::<FUSED>(w[0], c[0][i], cj[i]);
-                let v = madd::<FUSED>(w[1], c[1][i], v);
-                let v = madd::<FUSED>(w[2], c[2][i], v);
-                cj[i] = madd::<FUSED>(w[3], c[3][i], v);
+            let w0: [f64; 4] = std::array::from_fn(|t| -c[t][0]);
+            let w1: [f64; 4] = std::array::from_fn(|t| -c[t][1]);
+            let mut v = cj[0];
+            for t in 0..4 {
+                v = madd::<FUSED>(w0[t], c[t][0], v);
+            }
+            cj[0] = v;
+            // Rows j + 1.. of both columns, on slices of one length (no bounds checks).
+            let (t0, t1) = (&mut cj[1..len], &mut cj1[..len - 1]);
+            let c: [&[f64]; 4] = std::array::from_fn(|t| &c[t][1..len]);
+            for i in 0..len - 1 {
+                let (mut v0, mut v1) = (t0[i], t1[i]);
+                for t in 0..4 {
+                    v0 = madd::<FUSED>(w0[t], c[t][i], v0);
+                    v1 = madd::<FUSED>(w1[t], c[t][i], v1);
+                }
+                t0[i] = v0;
+                t1[i] = v1;
             }
             k += 4;
         }
         for k in k..j {
-            let ck = col(k);
-            let w = -ck[0];
-            for (v, &c) in cj.iter_mut().zip(ck) {
-                *v = madd::<FUSED>(w, c, *v);
+            let ck = &col(k)[..len];
+            let (w0, w1) = (-ck[0], -ck[1]);
+            cj[0] = madd::<FUSED>(w0, ck[0], cj[0]);
+            let rows = cj[1..len].iter_mut().zip(cj1.iter_mut()).zip(&ck[1..]);
+            for ((v0, v1), &c) in rows {
+                *v0 = madd::<FUSED>(w0, c, *v0);
+                *v1 = madd::<FUSED>(w1, c, *v1);
             }
         }
-        let d = cj[0];
-        if d.is_nan() || d <= 0.0 {
+        if !finish_column(cj, j, inv_diag) {
             return false;
         }
-        let ljj = d.sqrt();
-        cj[0] = ljj;
-        let inv = 1.0 / ljj;
-        inv_diag[j] = inv;
-        for v in &mut cj[1..] {
-            *v *= inv;
+        let w = -cj[1];
+        for (v, &c) in cj1.iter_mut().zip(&cj[1..]) {
+            *v = madd::<FUSED>(w, c, *v);
         }
+        if !finish_column(cj1, j + 1, inv_diag) {
+            return false;
+        }
+        j += 2;
     }
     true
 }
