@@ -129,11 +129,7 @@ fn matrix_arg(arg: &'static str, spec: &Bound<'_, PyAny>) -> PyResult<Matrix> {
     match (kind.as_str(), t.len()) {
         ("dense", 2) => {
             let item = t.get_item(1)?;
-            let arr = item.cast::<PyArray2<f64>>().map_err(|_| {
-                InvalidProblemError::new_err(format!(
-                    "invalid problem: argument `{arg}`: expected a 2-D float64 array"
-                ))
-            })?;
+            let arr = array2(arg, &item)?;
             let [r, c] = arr.dims().into_pattern().into();
             let mut data = Vec::with_capacity(r * c);
             extend_rows(arr, &mut data)?;

@@ -769,13 +769,7 @@ impl Gpad {
                 0.0
             };
         }
-        let (yn, mut rn) = (
-            std::mem::take(&mut self.work.yn),
-            std::mem::take(&mut self.work.rn),
-        );
-        self.residual_map(&yn, &mut rn);
-        self.work.yn = yn;
-        self.work.rn = rn;
+        self.map_work(|w| (&mut w.yn, &mut w.rn));
         // Descent inequality: ΔᵀĤΔ ≤ L‖Δ‖², Δ = y⁺ − w, ĤΔ = r(w) − r(y⁺).
         let w = &self.work;
         let (mut curv, mut sq) = (0.0, 0.0);
@@ -798,14 +792,18 @@ impl Gpad {
 
     /// Starts an iteration at the current dual point: its residual, no momentum.
     fn start_from_y(&mut self) {
-        let (y, mut r) = (
-            std::mem::take(&mut self.work.y),
-            std::mem::take(&mut self.work.ry),
-        );
-        self.residual_map(&y, &mut r);
-        self.work.y = y;
-        self.work.ry = r;
+        self.map_work(|w| (&mut w.y, &mut w.ry));
         self.reset_momentum();
+    }
+
+    /// `r ← r(y)` for the pair of work vectors `pick` selects (taken out of the workspace
+    /// for the call, which borrows the solver).
+    fn map_work(&mut self, pick: fn(&mut Work) -> (&mut Vec<f64>, &mut Vec<f64>)) {
+        let (y, r) = pick(&mut self.work);
+        let (y, mut r) = (std::mem::take(y), std::mem::take(r));
+        self.residual_map(&y, &mut r);
+        let (y_slot, r_slot) = pick(&mut self.work);
+        (*y_slot, *r_slot) = (y, r);
     }
 
     /// Drops the momentum: the next step is a plain projected gradient step.

@@ -18,7 +18,7 @@ pub struct NotPositiveDefinite;
 /// Cholesky factor `M = L Lᵀ` of a dense symmetric positive-definite matrix.
 pub struct DenseCholesky {
     n: usize,
-    l: Storage,
+    storage: Storage,
     par: Par,
 }
 
@@ -43,7 +43,7 @@ pub(crate) fn parallelism(dim: usize) -> Par {
 impl DenseCholesky {
     pub fn new(n: usize) -> Self {
         let par = parallelism(n);
-        let l = if n <= small::SMALL_DIM {
+        let storage = if n <= small::SMALL_DIM {
             Storage::Small {
                 l: vec![0.0; n * n],
                 inv_diag: vec![0.0; n],
@@ -56,7 +56,7 @@ impl DenseCholesky {
                 buf: MemBuffer::new(req),
             }
         };
-        Self { n, l, par }
+        Self { n, storage, par }
     }
 
     pub fn dim(&self) -> usize {
@@ -66,7 +66,7 @@ impl DenseCholesky {
     /// Storage for the matrix to factor; only the lower triangle is read.
     pub fn matrix_mut(&mut self) -> MatMut<'_, f64> {
         let n = self.n;
-        match &mut self.l {
+        match &mut self.storage {
             Storage::Small { l, .. } => MatMut::from_column_major_slice_mut(l, n, n),
             Storage::Large { l, .. } => l.as_mut(),
         }
@@ -74,7 +74,7 @@ impl DenseCholesky {
 
     /// The factor `L` after [`Self::factor`] (lower triangle; the upper part is stale).
     pub fn l(&self) -> MatRef<'_, f64> {
-        match &self.l {
+        match &self.storage {
             Storage::Small { l, .. } => MatRef::from_column_major_slice(l, self.n, self.n),
             Storage::Large { l, .. } => l.as_ref(),
         }
@@ -82,7 +82,7 @@ impl DenseCholesky {
 
     /// Column `j` of the storage.
     fn col(&self, j: usize) -> &[f64] {
-        match &self.l {
+        match &self.storage {
             Storage::Small { l, .. } => &l[j * self.n..(j + 1) * self.n],
             Storage::Large { l, .. } => l.col_as_slice(j),
         }
@@ -131,7 +131,7 @@ impl DenseCholesky {
     /// Factors the matrix last written through [`Self::matrix_mut`], in place.
     pub fn factor(&mut self) -> Result<(), NotPositiveDefinite> {
         let n = self.n;
-        let ok = match &mut self.l {
+        let ok = match &mut self.storage {
             Storage::Small { l, inv_diag } => small::cholesky(l, n, n, inv_diag),
             Storage::Large { l, buf } => factor::cholesky_in_place(
                 l.as_mut(),
@@ -148,7 +148,7 @@ impl DenseCholesky {
     /// Solves `L Lᵀ x = b` in place.
     pub fn solve(&mut self, b: &mut [f64]) {
         let n = self.n;
-        match &mut self.l {
+        match &mut self.storage {
             Storage::Small { l, inv_diag } => {
                 small::solve_l(l, n, n, inv_diag, b);
                 small::solve_lt(l, n, n, inv_diag, b);
@@ -164,7 +164,7 @@ impl DenseCholesky {
     /// Solves `Lᵀ x = b` in place (used to apply `L⁻ᵀ`).
     pub fn solve_lt(&mut self, b: &mut [f64]) {
         let n = self.n;
-        match &self.l {
+        match &self.storage {
             Storage::Small { l, inv_diag } => small::solve_lt(l, n, n, inv_diag, b),
             Storage::Large { l, .. } => {
                 faer::linalg::triangular_solve::solve_upper_triangular_in_place(
@@ -179,7 +179,7 @@ impl DenseCholesky {
     /// Solves `L x = b` in place (used to apply `L⁻¹`).
     pub fn solve_l(&mut self, b: &mut [f64]) {
         let n = self.n;
-        match &self.l {
+        match &self.storage {
             Storage::Small { l, inv_diag } => small::solve_l(l, n, n, inv_diag, b),
             Storage::Large { l, .. } => {
                 faer::linalg::triangular_solve::solve_lower_triangular_in_place(

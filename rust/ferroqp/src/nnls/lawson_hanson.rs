@@ -239,8 +239,8 @@ impl ActiveSet {
             self.gram.reserve();
         }
         let mut releases = 0;
-        // Whether r is that of the current y: each step ends by computing it.
-        let mut current = false;
+        // r of the current y; every path back to the loop's top leaves it current.
+        self.residual(ldp, false);
         loop {
             if self.changes >= max_changes {
                 return Outcome::IterationLimit;
@@ -248,10 +248,6 @@ impl ActiveSet {
             if deadline.is_some_and(|t| Instant::now() > t) {
                 return Outcome::TimeLimit;
             }
-            if !current {
-                self.residual(ldp, false);
-            }
-            current = true;
             if self.set.is_empty() {
                 self.mr.fill(0.0); // r_top = 0
             } else {
