@@ -156,6 +156,46 @@ def test_solve_qp_one_call_path_matches_solve_problem(seed):
     assert ferroqp.solve_qp(qp.P, qp.q, G, h, solver="nnls", **TIGHT) is None
 
 
+def test_solve_qp_compiled_path_and_python_fallback_agree(rng):
+    # solve_qp is compiled: "auto"'s first tier and named methods on float64 arrays solve in
+    # one call, everything else (initvals, larger "auto" problems, other input types) goes
+    # on to ferroqp._solve._solve_qp. Each must give solve_problem's answer.
+    import inspect
+
+    params = list(inspect.signature(ferroqp.solve_qp).parameters)
+    assert params == [
+        "P",
+        "q",
+        "G",
+        "h",
+        "A",
+        "b",
+        "lb",
+        "ub",
+        "solver",
+        "initvals",
+        "verbose",
+        "settings",
+    ]
+    small = random_feasible_qp(rng, 10, 8, 1, True)
+    args = (small.P, small.q, small.G, small.h, small.A, small.b, small.lb, small.ub)
+    ref = ferroqp.solve_problem(small.qpsolvers_problem(False), **TIGHT)
+    assert ref.extras["method"] == "nnls"
+    np.testing.assert_array_equal(ferroqp.solve_qp(*args, **TIGHT), ref.x)
+    np.testing.assert_array_equal(ferroqp.solve_qp(*args, solver=None, **TIGHT), ref.x)
+    warm = ferroqp.solve_qp(*args, initvals=ref.x, **TIGHT)
+    np.testing.assert_allclose(warm, ref.x, atol=1e-9)
+    mpc = _condensed_mpc(4, 50)  # n = 200: "auto"'s second tier, decided in Python
+    big = (mpc.P, mpc.q, mpc.G, mpc.h, mpc.A, mpc.b, mpc.lb, mpc.ub)
+    big_ref = ferroqp.solve_problem(mpc.qpsolvers_problem(False), **TIGHT)
+    np.testing.assert_array_equal(ferroqp.solve_qp(*big, **TIGHT), big_ref.x)
+    for data in (args, tuple(None if a is None else a.tolist() for a in args)):
+        with pytest.raises(ferroqp.InvalidSettingsError, match="eps_ab"):
+            ferroqp.solve_qp(*data, eps_ab=1e-9)
+        with pytest.raises(ferroqp.InvalidSettingsError, match="solver"):
+            ferroqp.solve_qp(*data, solver="simplex")
+
+
 @pytest.mark.parametrize("seed", range(8))
 def test_lp_with_bounded_feasible_set(seed):
     rng = np.random.default_rng(seed)

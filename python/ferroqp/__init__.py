@@ -10,9 +10,9 @@ diagnostics) or, for repeated solves as in MPC, a :class:`Solver` in canonical f
 from importlib import metadata as _metadata
 
 from ._core import METHODS as _CORE_METHODS
-from ._core import InvalidProblemError, InvalidSettingsError, default_settings
+from ._core import InvalidProblemError, InvalidSettingsError, default_settings, solve_qp
 from ._solution import Solution
-from ._solve import SOLVERS, solve_problem, solve_qp
+from ._solve import SOLVERS, solve_problem
 from ._solver import Solver
 from ._types import Problem, Result, Status
 

@@ -14,6 +14,8 @@ CscSpec: TypeAlias = tuple[Literal["csc"], int, int, IndexArray, IndexArray, Flo
 MatrixSpec: TypeAlias = DenseSpec | CscSpec
 
 METHODS: list[str]
+AUTO_NNLS_MAX_N: int
+AUTO_NNLS_MAX_ROWS: int
 
 class InvalidProblemError(ValueError):
     """A problem argument is malformed; the message names it."""
@@ -23,6 +25,27 @@ class InvalidSettingsError(ValueError):
 
 def default_settings() -> dict[str, Any]:
     """The default settings, as a dict."""
+
+def solve_qp(
+    P: Any,
+    q: Any,
+    G: Any = None,
+    h: Any = None,
+    A: Any = None,
+    b: Any = None,
+    lb: Any = None,
+    ub: Any = None,
+    solver: str | None = "auto",
+    initvals: Any = None,
+    verbose: bool = False,
+    **settings: Any,
+) -> FloatArray | None:
+    r"""Solve a quadratic program, qpsolvers style: ``min ½xᵀPx + qᵀx`` s.t. ``Gx <= h``,
+    ``Ax = b``, ``lb <= x <= ub``. Returns x when the status has a solution, else None
+    (``ferroqp.solve_problem`` gives the status). Full documentation: ``help(ferroqp.solve_qp)``.
+
+    Raises ``InvalidProblemError`` (naming the argument) on malformed data and
+    ``InvalidSettingsError`` on an unknown solver or setting."""
 
 class CoreSolver:
     """The parametric core solver behind ``ferroqp.Solver``."""
@@ -56,22 +79,6 @@ class CoreSolver:
         """A solver for a dense qpsolvers-form problem (float64 arrays, any strides),
         validated and stacked as ``[-inf; b] <= [G; A] x <= [h; b]`` in Rust; errors name
         the qpsolvers argument."""
-    @staticmethod
-    def dense_x(
-        method: str,
-        p: FloatArray,
-        q: FloatArray,
-        g: FloatArray | None,
-        h: FloatArray | None,
-        a: FloatArray | None,
-        b: FloatArray | None,
-        lb: FloatArray | None,
-        ub: FloatArray | None,
-        settings: dict[str, Any],
-    ) -> tuple[str, FloatArray] | None:
-        """``dense_qp`` then ``solve`` in one call, returning only ``(status, x)`` (the path
-        of ``solve_qp``); ``None`` when an argument is not a float64 numpy array of the
-        right dimension (or ``None``), for the caller's general path."""
     @property
     def n(self) -> int:
         """Number of variables."""

@@ -16,19 +16,24 @@ from ._convert import (
     matrix_spec,
     problem_error,
 )
-from ._core import METHODS, CoreSolver, InvalidSettingsError, default_settings
+from ._core import (
+    AUTO_NNLS_MAX_N,
+    AUTO_NNLS_MAX_ROWS,
+    METHODS,
+    CoreSolver,
+    InvalidSettingsError,
+    default_settings,
+)
 from ._solution import Solution
-from ._types import Result, Status
+from ._types import Result
 
 #: Accepted values of the ``solver`` argument: ``"auto"`` and every core method.
 SOLVERS: tuple[str, ...] = ("auto", *METHODS)
-_METHODS = frozenset(METHODS)
 
+# "auto", first tier: dense problems with n and the number of constraint rows (rows of G and
+# A, plus the variables with a finite bound) at most AUTO_NNLS_MAX_N and AUTO_NNLS_MAX_ROWS
+# go to "nnls", unbudgeted. The two come from the extension, whose solve_qp applies the tier.
 
-#: "auto", first tier: dense problems with n and the number of constraint rows (rows of G and
-#: A, plus the variables with a finite bound) both at most these go to "nnls", unbudgeted.
-AUTO_NNLS_MAX_N = 150
-AUTO_NNLS_MAX_ROWS = 600
 #: "auto", second tier: larger dense problems up to these sizes go to "nnls" too; at loose
 #: tolerances (``max(eps_abs, eps_rel) >= AUTO_HANDOVER_MIN_EPS``) with a budget of
 #: ``AUTO_BUDGET_PER_VAR * n`` active-set changes, after which "admm" takes over. See
@@ -115,10 +120,6 @@ def _bounded(lb: Any, ub: Any, n: int) -> int:
         if v is not None and v.shape == (n,):
             finite |= np.isfinite(v)
     return int(finite.sum())
-
-
-#: Status values whose x is a solution (``Status.has_solution``).
-_HAS_SOLUTION = frozenset(s.value for s in Status if s.has_solution)
 
 
 def _is_f64(value: Any, ndim: int) -> bool:
@@ -329,71 +330,22 @@ def solve_problem(
     return solution
 
 
-def solve_qp(
+def _solve_qp(
     P: Any,
     q: Any,
-    G: Any = None,
-    h: Any = None,
-    A: Any = None,
-    b: Any = None,
-    lb: Any = None,
-    ub: Any = None,
-    solver: str = "auto",
-    initvals: Any = None,
-    verbose: bool = False,
-    **settings: Any,
+    G: Any,
+    h: Any,
+    A: Any,
+    b: Any,
+    lb: Any,
+    ub: Any,
+    solver: str,
+    initvals: Any,
+    verbose: bool,
+    settings: dict[str, Any],
 ) -> FloatArray | None:
-    r"""Solve a quadratic program, qpsolvers style.
-
-    .. math::
-
-        \min_x \tfrac12 x^T P x + q^T x \quad\text{s.t.}\quad
-        G x \le h,\; A x = b,\; lb \le x \le ub
-
-    Matrices may be numpy arrays, nested lists or scipy.sparse matrices (if any of P, G, A
-    is sparse, the problem is solved as sparse); ``P = None`` means a zero cost matrix.
-    ``h`` may hold ``+inf`` (no constraint on that row), ``lb``/``ub`` may hold ``-inf``/
-    ``+inf``.
-
-    Parameters
-    ----------
-    solver :
-        ``"auto"`` or a method name from ``ferroqp.METHODS``. ``"auto"`` picks ``"nnls"``
-        for dense problems with n <= 150 and at most 600 constraint rows (bounded variables
-        included), and for dense problems up to n = 1000 and 4000 rows too, where at loose
-        tolerances (1e-3, the defaults) NNLS gets a budget of n/2 active-set changes and
-        ADMM takes over if that runs out; ``"admm"`` otherwise (see :func:`auto_plan`).
-    initvals :
-        Primal guess used to warm-start the solver.
-    verbose :
-        Print solver progress.
-    **settings :
-        Solver settings with OSQP's names (see ``ferroqp.SETTINGS_DEFAULTS``).
-
-    Returns
-    -------
-    :
-        The solution x when the status is ``solved`` or ``solved_inaccurate``, else ``None``
-        (use :func:`solve_problem` to see the status).
-
-    Raises
-    ------
-    InvalidProblemError
-        If the problem data is malformed; the message names the argument.
-    InvalidSettingsError
-        If ``solver`` or a setting is unknown or out of range.
-    """
-    if initvals is None:
-        # The common case, float64 numpy data and one method, in one call into the core,
-        # which returns None for any other input (handled below, with the same errors).
-        method = solver if isinstance(solver, str) and solver in _METHODS else None
-        if solver == "auto" and _fast_dense(P, q, G, h, A, b, lb, ub):
-            method, budget = _dense_auto(q.shape[0], G, A, lb, ub, settings)
-            method = None if budget is not None else method
-        if method is not None:
-            settings["verbose"] = verbose
-            out = CoreSolver.dense_x(method, P, q, G, h, A, b, lb, ub, settings)
-            if out is not None:
-                return out[1] if out[0] in _HAS_SOLUTION else None
+    """The general path of :func:`ferroqp.solve_qp` (compiled, ``rust/ferroqp-py``), for
+    every call its single call into the core does not take: other input types, ``initvals``,
+    an unknown solver name, "auto" beyond its first tier."""
     res = _solve((P, q, G, h, A, b, lb, ub), solver, initvals, verbose, settings)[0]
     return res.x if res.status.has_solution else None

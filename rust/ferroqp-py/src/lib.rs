@@ -17,6 +17,7 @@ use pyo3::types::{PyBool, PyDict, PyFloat, PyString, PyTuple};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
 mod mpc;
+mod one_shot;
 
 #[global_allocator]
 static ALLOC: mimalloc::MiMalloc = mimalloc::MiMalloc;
@@ -252,7 +253,7 @@ fn triangle(upper: bool) -> Triangle {
 /// pass over each array, with errors naming the qpsolvers argument. The builder runs
 /// without the GIL.
 #[allow(clippy::too_many_arguments)]
-fn dense_problem(
+pub(crate) fn dense_problem(
     method: &str,
     p: &Bound<'_, PyAny>,
     q: &Bound<'_, PyAny>,
@@ -365,9 +366,6 @@ fn dense_problem(
     }))
 }
 
-/// What `CoreSolver.dense_x` returns: the status name and x.
-type StatusAndX<'py> = (&'static str, Bound<'py, PyArray1<f64>>);
-
 /// The parametric core solver behind `ferroqp.Solver`.
 #[pyclass(module = "ferroqp._core")]
 struct CoreSolver {
@@ -464,51 +462,6 @@ impl CoreSolver {
     ) -> PyResult<Self> {
         let (method, s, make) = dense_problem(method, p, q, g, h, a, b, lb, ub, settings)?;
         Self::build(py, method, s, make)
-    }
-
-    /// `dense_qp` and `solve` in one call, returning only `(status, x)`: the fast path of
-    /// `solve_qp`, which needs nothing else (no other result field, no multipliers). `None`
-    /// when an argument is not a float64 numpy array of the right dimension (or `None`),
-    /// for the caller's general path.
-    #[staticmethod]
-    #[pyo3(signature = (method, p, q, g, h, a, b, lb, ub, settings))]
-    #[allow(clippy::too_many_arguments)]
-    fn dense_x<'py>(
-        py: Python<'py>,
-        method: &str,
-        p: &Bound<'_, PyAny>,
-        q: &Bound<'_, PyAny>,
-        g: Option<&Bound<'_, PyAny>>,
-        h: Option<&Bound<'_, PyAny>>,
-        a: Option<&Bound<'_, PyAny>>,
-        b: Option<&Bound<'_, PyAny>>,
-        lb: Option<&Bound<'_, PyAny>>,
-        ub: Option<&Bound<'_, PyAny>>,
-        settings: &Bound<'_, PyDict>,
-    ) -> PyResult<Option<StatusAndX<'py>>> {
-        let vectors = [h, b, lb, ub];
-        if !p.is_instance_of::<PyArray2<f64>>()
-            || !q.is_instance_of::<PyArray1<f64>>()
-            || !g.is_none_or(|m| m.is_none() || m.is_instance_of::<PyArray2<f64>>())
-            || !a.is_none_or(|m| m.is_none() || m.is_instance_of::<PyArray2<f64>>())
-            || !vectors
-                .iter()
-                .all(|v| v.is_none_or(|v| v.is_none() || v.is_instance_of::<PyArray1<f64>>()))
-        {
-            return Ok(None);
-        }
-        let (method, s, make) = dense_problem(method, p, q, g, h, a, b, lb, ub, settings)?;
-        // Setup and solve in one release of the GIL.
-        let sol = py
-            .detach(|| {
-                guarded(|| {
-                    make()
-                        .and_then(|pr| Solver::new(method, pr, s))
-                        .map(|mut sv| sv.solve())
-                })
-            })?
-            .map_err(to_py)?;
-        Ok(Some((sol.status.as_str(), sol.x.into_pyarray(py))))
     }
 
     #[getter]
@@ -658,5 +611,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<mpc::CondensedMpc>()?;
     m.add_function(wrap_pyfunction!(mpc::dare, m)?)?;
     m.add_function(wrap_pyfunction!(default_settings, m)?)?;
+    m.add_function(wrap_pyfunction!(one_shot::solve_qp, m)?)?;
+    m.add("AUTO_NNLS_MAX_N", one_shot::AUTO_NNLS_MAX_N)?;
+    m.add("AUTO_NNLS_MAX_ROWS", one_shot::AUTO_NNLS_MAX_ROWS)?;
     Ok(())
 }
