@@ -229,7 +229,8 @@ impl Ldp {
             // 1e-9 gap) then end short of 1e-9 where this one reaches it.
             let norm = col.iter().map(|v| v * v).sum::<f64>().sqrt();
             if norm > f64::MIN_POSITIVE {
-                col.iter_mut().for_each(|v| *v /= norm);
+                let inv = 1.0 / norm;
+                col.iter_mut().for_each(|v| *v *= inv);
                 self.nu[r] = norm;
             }
         }
