@@ -4,6 +4,7 @@ cases. Checks use independent KKT residuals (conftest.kkt_residuals), never ferr
 from __future__ import annotations
 
 import os
+import sys
 
 import ferroqp
 import numpy as np
@@ -156,44 +157,88 @@ def test_solve_qp_one_call_path_matches_solve_problem(seed):
     assert ferroqp.solve_qp(qp.P, qp.q, G, h, solver="nnls", **TIGHT) is None
 
 
-def test_solve_qp_compiled_path_and_python_fallback_agree(rng):
-    # solve_qp is compiled: "auto"'s first tier and named methods on float64 arrays solve in
-    # one call, everything else (initvals, larger "auto" problems, other input types) goes
-    # on to ferroqp._solve._solve_qp. Each must give solve_problem's answer.
+def _python_path(call):
+    """``(ran, value)``: whether ``call()`` went through the Python fallback of the compiled
+    ``solve_qp`` (``ferroqp._solve._solve_qp``), and what it returned."""
+    seen = []
+
+    def profile(frame, event, arg):
+        if event == "call" and frame.f_code.co_name == "_solve_qp":
+            seen.append(frame.f_code.co_filename)
+
+    sys.setprofile(profile)
+    try:
+        value = call()
+    finally:
+        sys.setprofile(None)
+    return bool(seen), value
+
+
+def test_solve_qp_signature():
     import inspect
 
-    params = list(inspect.signature(ferroqp.solve_qp).parameters)
-    assert params == [
-        "P",
-        "q",
-        "G",
-        "h",
-        "A",
-        "b",
-        "lb",
-        "ub",
-        "solver",
-        "initvals",
-        "verbose",
-        "settings",
-    ]
+    sig = inspect.signature(ferroqp.solve_qp)
+    names = "P q G h A b lb ub solver initvals verbose".split()  # noqa: SIM905
+    assert list(sig.parameters)[:-1] == names
+    assert sig.parameters["settings"].kind is inspect.Parameter.VAR_KEYWORD
+    # The hand-written text signature matches the real one: every name works as a keyword,
+    # and the twelve positional slots are the ones listed.
+    qp = random_feasible_qp(np.random.default_rng(0), 4, 3, 1, True)
+    kw = {k: getattr(qp, k) for k in names[:8]}
+    x = ferroqp.solve_qp(**kw, solver="nnls", initvals=None, verbose=False, **TIGHT)
+    positional = ferroqp.solve_qp(*kw.values(), "nnls", None, False, **TIGHT)
+    np.testing.assert_array_equal(x, positional)
+
+
+def test_solve_qp_compiled_path_and_python_fallback_agree(rng):
+    # solve_qp is compiled: named methods, and "auto" within n <= 150 and rows + n <= 600, on
+    # float64 arrays solve in one call; everything else goes on to ferroqp._solve._solve_qp.
+    # Each path must give solve_problem's answer.
     small = random_feasible_qp(rng, 10, 8, 1, True)
     args = (small.P, small.q, small.G, small.h, small.A, small.b, small.lb, small.ub)
+    lists = tuple(None if a is None else a.tolist() for a in args)
     ref = ferroqp.solve_problem(small.qpsolvers_problem(False), **TIGHT)
     assert ref.extras["method"] == "nnls"
-    np.testing.assert_array_equal(ferroqp.solve_qp(*args, **TIGHT), ref.x)
-    np.testing.assert_array_equal(ferroqp.solve_qp(*args, solver=None, **TIGHT), ref.x)
-    warm = ferroqp.solve_qp(*args, initvals=ref.x, **TIGHT)
-    np.testing.assert_allclose(warm, ref.x, atol=1e-9)
-    mpc = _condensed_mpc(4, 50)  # n = 200: "auto"'s second tier, decided in Python
-    big = (mpc.P, mpc.q, mpc.G, mpc.h, mpc.A, mpc.b, mpc.lb, mpc.ub)
-    big_ref = ferroqp.solve_problem(mpc.qpsolvers_problem(False), **TIGHT)
-    np.testing.assert_array_equal(ferroqp.solve_qp(*big, **TIGHT), big_ref.x)
-    for data in (args, tuple(None if a is None else a.tolist() for a in args)):
+    for call, python in [
+        (lambda: ferroqp.solve_qp(*args, **TIGHT), False),
+        (lambda: ferroqp.solve_qp(*args, solver=None, verbose=None, **TIGHT), False),
+        (lambda: ferroqp.solve_qp(*args, solver="nnls", **TIGHT), False),
+        (lambda: ferroqp.solve_qp(*lists, **TIGHT), True),
+        (lambda: ferroqp.solve_qp(*args, initvals=ref.x, **TIGHT), True),
+    ]:
+        ran, x = _python_path(call)
+        assert ran == python
+        np.testing.assert_allclose(x, ref.x, atol=1e-9)
+    assert ferroqp.solve_problem(small.qpsolvers_problem(False), solver=None).found
+    # Bad settings and solver names are named on both paths; verbose must be a bool.
+    for data in (args, lists):
         with pytest.raises(ferroqp.InvalidSettingsError, match="eps_ab"):
             ferroqp.solve_qp(*data, eps_ab=1e-9)
+        with pytest.raises(ferroqp.InvalidSettingsError, match="verbose"):
+            ferroqp.solve_qp(*data, verbose=1)
         with pytest.raises(ferroqp.InvalidSettingsError, match="solver"):
             ferroqp.solve_qp(*data, solver="simplex")
+    # "auto" on an infeasible problem, compiled: None.
+    G = np.vstack([small.G, -small.G[0]])
+    h = np.concatenate([small.h, [-small.h[0] - 1.0]])
+    ran, x = _python_path(lambda: ferroqp.solve_qp(small.P, small.q, G, h))
+    assert not ran and x is None
+
+
+@pytest.mark.parametrize(
+    "n, rows, python",
+    [(150, 450, False), (150, 451, True), (151, 10, True)],
+)
+def test_solve_qp_auto_boundary(n, rows, python):
+    # The compiled path takes "auto" only while rows + n <= 600 and n <= 150; past either
+    # limit Python's auto_plan decides (here NNLS again, or its budgeted tier), and both
+    # must match solve_problem.
+    qp = random_feasible_qp(np.random.default_rng(n + rows), n, rows, 0, False)
+    args = (qp.P, qp.q, qp.G, qp.h, qp.A, qp.b, qp.lb, qp.ub)
+    ran, x = _python_path(lambda: ferroqp.solve_qp(*args, **TIGHT))
+    assert ran == python
+    ref = ferroqp.solve_problem(qp.qpsolvers_problem(False), **TIGHT)
+    np.testing.assert_array_equal(x, ref.x)
 
 
 @pytest.mark.parametrize("seed", range(8))

@@ -28,7 +28,7 @@ def problem_error(name: str, message: str) -> InvalidProblemError:
 
 def _check_real(dtype: np.dtype, name: str) -> None:
     # dtype.kind rather than np.issubdtype: the same test (signed/unsigned integer, float)
-    # at a fraction of the cost, which matters on the small-problem path of solve_qp.
+    # at a fraction of the cost, which matters for small problems.
     if dtype.kind not in "iuf":
         raise problem_error(
             name, f"has dtype {dtype}; expected real (integer or floating-point) numbers"

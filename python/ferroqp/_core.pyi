@@ -37,15 +37,16 @@ def solve_qp(
     ub: Any = None,
     solver: str | None = "auto",
     initvals: Any = None,
-    verbose: bool = False,
+    verbose: bool | None = False,
     **settings: Any,
 ) -> FloatArray | None:
     r"""Solve a quadratic program, qpsolvers style: ``min ½xᵀPx + qᵀx`` s.t. ``Gx <= h``,
     ``Ax = b``, ``lb <= x <= ub``. Returns x when the status has a solution, else None
     (``ferroqp.solve_problem`` gives the status). Full documentation: ``help(ferroqp.solve_qp)``.
 
-    Raises ``InvalidProblemError`` (naming the argument) on malformed data and
-    ``InvalidSettingsError`` on an unknown solver or setting."""
+    ``solver=None`` means "auto" and ``verbose=None`` False. Raises
+    ``InvalidProblemError`` (naming the argument) on malformed data and
+    ``InvalidSettingsError`` on an unknown solver, a non-bool ``verbose`` or a bad setting."""
 
 class CoreSolver:
     """The parametric core solver behind ``ferroqp.Solver``."""

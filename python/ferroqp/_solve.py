@@ -1,4 +1,5 @@
-"""One-shot solves in qpsolvers form: :func:`solve_qp` and :func:`solve_problem`."""
+"""One-shot solves in qpsolvers form: :func:`solve_problem`, and the general path of the
+compiled ``ferroqp.solve_qp`` (``rust/ferroqp-py/src/one_shot.rs``)."""
 
 from __future__ import annotations
 
@@ -27,12 +28,14 @@ from ._core import (
 from ._solution import Solution
 from ._types import Result
 
-#: Accepted values of the ``solver`` argument: ``"auto"`` and every core method.
+#: Accepted values of the ``solver`` argument: ``"auto"`` and every core method (``None``
+#: means ``"auto"``).
 SOLVERS: tuple[str, ...] = ("auto", *METHODS)
 
 # "auto", first tier: dense problems with n and the number of constraint rows (rows of G and
 # A, plus the variables with a finite bound) at most AUTO_NNLS_MAX_N and AUTO_NNLS_MAX_ROWS
-# go to "nnls", unbudgeted. The two come from the extension, whose solve_qp applies the tier.
+# go to "nnls", unbudgeted. The two come from the extension: its solve_qp takes this tier
+# itself when rows + n is within the limit (so the bounded variables need no count).
 
 #: "auto", second tier: larger dense problems up to these sizes go to "nnls" too; at loose
 #: tolerances (``max(eps_abs, eps_rel) >= AUTO_HANDOVER_MIN_EPS``) with a budget of
@@ -151,16 +154,17 @@ def _dense_auto(
 
 def _solve(
     data: tuple[Any, ...],
-    solver: str,
+    solver: str | None,
     initvals: Any,
-    verbose: bool,
+    verbose: bool | None,
     settings: dict[str, Any],
 ) -> tuple[Result, str, int | None, int]:
     """Solve qpsolvers-form data ``(P, q, G, h, A, b, lb, ub)``: the result, the method or
     methods that ran (``"nnls+admm"`` after a hand-over), NNLS's active-set changes after a
     hand-over (else None) and the number of inequality rows."""
     P, q, G, h, A, b, lb, ub = data
-    settings = {**settings, "verbose": verbose}
+    solver = "auto" if solver is None else solver
+    settings = {**settings, "verbose": False if verbose is None else verbose}
     if (G is None) != (h is None):
         _check_pair(G, h, "G", "h")
     if (A is None) != (b is None):
@@ -264,9 +268,9 @@ def _user_cap(settings: dict[str, Any]) -> int | None:
 
 def solve_problem(
     problem: Any,
-    solver: str = "auto",
+    solver: str | None = "auto",
     initvals: Any = None,
-    verbose: bool = False,
+    verbose: bool | None = False,
     **settings: Any,
 ) -> Solution:
     """Solve a qpsolvers-form problem and return its :class:`Solution`.
@@ -277,15 +281,15 @@ def solve_problem(
         A :class:`ferroqp.Problem` or ``qpsolvers.Problem`` (anything with attributes P, q,
         G, h, A, b, lb, ub).
     solver :
-        ``"auto"`` (see :func:`auto_plan`) or a method name from ``ferroqp.METHODS``.
-        ``extras["method"]`` says what ran: a method name, or ``"nnls+admm"`` when "auto"
+        ``"auto"`` (see :func:`auto_plan`; ``None`` means the same) or a method name from
+        ``ferroqp.METHODS``. ``extras["method"]`` says what ran: a method name, or ``"nnls+admm"`` when "auto"
         handed over from NNLS to ADMM (then ``extras["nnls_iterations"]`` holds NNLS's
         active-set changes, the times are the sums of both stages, and the answer is the
         better-graded of the two).
     initvals :
         Primal guess used to warm-start the solver.
     verbose :
-        Print solver progress.
+        Print solver progress (a bool; ``None`` means False).
     **settings :
         Solver settings (OSQP names: eps_abs, eps_rel, max_iter, rho, polish, time_limit,
         ...; see ``ferroqp.SETTINGS_DEFAULTS``).
@@ -339,13 +343,14 @@ def _solve_qp(
     b: Any,
     lb: Any,
     ub: Any,
-    solver: str,
+    solver: str | None,
     initvals: Any,
-    verbose: bool,
+    verbose: bool | None,
     settings: dict[str, Any],
 ) -> FloatArray | None:
     """The general path of :func:`ferroqp.solve_qp` (compiled, ``rust/ferroqp-py``), for
-    every call its single call into the core does not take: other input types, ``initvals``,
-    an unknown solver name, "auto" beyond its first tier."""
+    every call its single call into the core does not take: input other than float64 numpy
+    arrays, ``initvals``, a solver that is not a method name or "auto", and "auto" unless
+    ``n <= AUTO_NNLS_MAX_N`` and ``rows + n <= AUTO_NNLS_MAX_ROWS``."""
     res = _solve((P, q, G, h, A, b, lb, ub), solver, initvals, verbose, settings)[0]
     return res.x if res.status.has_solution else None

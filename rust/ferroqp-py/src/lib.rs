@@ -254,7 +254,7 @@ fn triangle(upper: bool) -> Triangle {
 /// without the GIL.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn dense_problem(
-    method: &str,
+    method: Method,
     p: &Bound<'_, PyAny>,
     q: &Bound<'_, PyAny>,
     g: Option<&Bound<'_, PyAny>>,
@@ -269,7 +269,9 @@ pub(crate) fn dense_problem(
     Settings,
     impl FnOnce() -> ferroqp::Result<Problem> + Send,
 )> {
-    // The checks in the order of `solve_qp`'s general path: pairs, data, settings.
+    // Pairs, then data, then settings, as in the general path (which checks P's finiteness
+    // only in the core, after the settings: a NaN in P with a bad setting names the setting
+    // there, P here).
     let present = |o: Option<&Bound<'_, PyAny>>| o.is_some_and(|o| !o.is_none());
     for (mat, rhs, m_name, r_name) in [(g, h, "G", "h"), (a, b, "A", "b")] {
         match (present(mat), present(rhs)) {
@@ -356,7 +358,7 @@ pub(crate) fn dense_problem(
         None
     };
     let (lb, ub) = (opt_vec("lb", lb)?, opt_vec("ub", ub)?);
-    let (method, s) = method_and_settings(method, settings)?;
+    let s = settings_from(settings)?;
     Ok((method, s, move || {
         let mut pr = Problem::new(Matrix::Dense(p), Triangle::Full, q)?;
         if let Some(a) = constraints {
@@ -372,12 +374,17 @@ struct CoreSolver {
     inner: Solver,
 }
 
+/// The default settings with `settings` applied.
+fn settings_from(settings: &Bound<'_, PyDict>) -> PyResult<Settings> {
+    let mut s = Settings::default();
+    apply_settings(&mut s, settings)?;
+    Ok(s)
+}
+
 /// The method named by `method` and the default settings with `settings` applied.
 fn method_and_settings(method: &str, settings: &Bound<'_, PyDict>) -> PyResult<(Method, Settings)> {
     let method: Method = method.parse().map_err(to_py)?;
-    let mut s = Settings::default();
-    apply_settings(&mut s, settings)?;
-    Ok((method, s))
+    Ok((method, settings_from(settings)?))
 }
 
 impl CoreSolver {
@@ -460,6 +467,7 @@ impl CoreSolver {
         ub: Option<&Bound<'_, PyAny>>,
         settings: &Bound<'_, PyDict>,
     ) -> PyResult<Self> {
+        let method = method.parse().map_err(to_py)?;
         let (method, s, make) = dense_problem(method, p, q, g, h, a, b, lb, ub, settings)?;
         Self::build(py, method, s, make)
     }

@@ -1,14 +1,15 @@
-//! `ferroqp.solve_qp`, compiled: its common call (float64 numpy data, a method named or
-//! "auto"'s first tier) runs setup and solve in one call here, since a Python-level wrapper
-//! alone (its argument and keyword handling) cost a sixth of a small solve. Every other call
-//! goes on to the Python implementation, `ferroqp._solve._solve_qp`.
+//! `ferroqp.solve_qp`, compiled: its common call (float64 numpy data, no `initvals`, a method
+//! named or "auto" on a problem surely in its first tier) runs setup and solve in one call
+//! here, since a Python-level wrapper alone (its argument and keyword handling) cost a sixth
+//! of a small solve. Every other call goes on to the Python implementation,
+//! `ferroqp._solve._solve_qp`, looked up once per process.
 
 use crate::{dense_problem, guarded, to_py};
 use ferroqp::{Method, Solver};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
-use pyo3::types::{PyDict, PyString};
+use pyo3::types::{PyBool, PyDict, PyString};
 
 /// "auto", first tier: dense problems with at most this many variables, and at most
 /// [`AUTO_NNLS_MAX_ROWS`] constraint rows (rows of G and A plus the variables with a finite
@@ -80,7 +81,8 @@ fn all_dense(
 /// Parameters
 /// ----------
 /// solver :
-///     ``"auto"`` (the default; ``None`` means the same) or a method name from
+///     ``"auto"`` (the default; ``None`` means the same, as for
+///     :func:`ferroqp.solve_problem`) or a method name from
 ///     ``ferroqp.METHODS``. ``"auto"`` picks ``"nnls"`` for dense problems with n <= 150
 ///     and at most 600 constraint rows (bounded variables included), and for dense problems
 ///     up to n = 1000 and 4000 rows too, where at loose tolerances (1e-3, the defaults) NNLS
@@ -89,7 +91,7 @@ fn all_dense(
 /// initvals :
 ///     Primal guess used to warm-start the solver.
 /// verbose :
-///     Print solver progress.
+///     Print solver progress (a bool; ``None`` means False).
 /// **settings :
 ///     Solver settings with OSQP's names (see ``ferroqp.SETTINGS_DEFAULTS``).
 ///
@@ -97,18 +99,18 @@ fn all_dense(
 /// -------
 /// :
 ///     The solution x when the status is ``solved`` or ``solved_inaccurate``, else ``None``
-///     (use :func:`solve_problem` to see the status).
+///     (use :func:`ferroqp.solve_problem` to see the status).
 ///
 /// Raises
 /// ------
 /// InvalidProblemError
 ///     If the problem data is malformed; the message names the argument.
 /// InvalidSettingsError
-///     If ``solver`` or a setting is unknown or out of range.
+///     If ``solver``, ``verbose`` or a setting is unknown or out of range.
 #[pyfunction]
 #[pyo3(
     signature = (P, q, G=None, h=None, A=None, b=None, lb=None, ub=None, solver=None,
-                 initvals=None, verbose=false, **settings),
+                 initvals=None, verbose=None, **settings),
     text_signature = "(P, q, G=None, h=None, A=None, b=None, lb=None, ub=None, \
                       solver='auto', initvals=None, verbose=False, **settings)"
 )]
@@ -125,7 +127,7 @@ pub(crate) fn solve_qp<'py>(
     ub: Option<&Bound<'py, PyAny>>,
     solver: Option<&Bound<'py, PyAny>>,
     initvals: Option<&Bound<'py, PyAny>>,
-    verbose: bool,
+    verbose: Option<&Bound<'py, PyAny>>,
     settings: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let settings = match settings {
@@ -134,11 +136,13 @@ pub(crate) fn solve_qp<'py>(
     };
     let auto = pyo3::intern!(py, "auto").as_any();
     let solver = solver.filter(|s| !s.is_none()).unwrap_or(auto);
+    // Any value but None goes on as given, for the settings' own check (a bool).
+    let off = PyBool::new(py, false);
+    let verbose = verbose.filter(|v| !v.is_none()).unwrap_or(off.as_any());
     let fast = initvals.is_none_or(|v| v.is_none()) && all_dense(P, q, G, h, A, b, lb, ub);
     if let Some(method) = fast.then(|| fast_method(solver, q, G, A)).flatten() {
         settings.set_item(pyo3::intern!(py, "verbose"), verbose)?;
-        let (method, s, make) =
-            dense_problem(method.as_str(), P, q, G, h, A, b, lb, ub, &settings)?;
+        let (method, s, make) = dense_problem(method, P, q, G, h, A, b, lb, ub, &settings)?;
         // Setup and solve in one release of the GIL.
         let sol = py
             .detach(|| {
