@@ -14,6 +14,7 @@ import pytest
 import qpsolvers
 import scipy.sparse as spa
 from hypothesis import settings as _hypothesis_settings
+from scipy.optimize import lsq_linear
 
 # Reproducible property tests: the same examples on every run and machine (CI included).
 _hypothesis_settings.register_profile("ferroqp", derandomize=True, deadline=None)
@@ -183,6 +184,60 @@ def clarabel_reference(qp: QP) -> qpsolvers.Solution:
     )
     sol.found = True
     return sol
+
+
+def exact_on_active_set(qp: QP, x_ref) -> np.ndarray:
+    """A strictly convex QP's optimum from the rows a reference point ``x_ref`` holds active.
+
+    An interior-point reference stops about the square root of its gap away from the optimum
+    along a row that is active with a zero multiplier (degenerate): at Clarabel's 1e-10 that
+    put x 1e-7 to 4e-6 off on about 1 in 500 random strictly convex QPs. The
+    equality-constrained QP on the rows with slack below a threshold (G, A, the bounds) is
+    solved directly, for thresholds from 1e-8 to 1e-4; the first solution that is feasible
+    with nonnegative multipliers on its inequality rows is returned, which by the KKT
+    conditions is the optimum, exact to rounding. Otherwise ``x_ref`` is returned unchanged.
+    """
+    x0 = np.asarray(x_ref, dtype=float)
+    n = qp.n
+    P, G, A = _dense(qp.P), _dense(qp.G), _dense(qp.A)
+    eye = np.eye(n)
+    # Inequality rows as C x <= d with their slack at x0, then the equality rows.
+    ineq_c, ineq_d = [np.zeros((0, n))], [np.zeros(0)]
+    if G is not None:
+        ineq_c.append(G)
+        ineq_d.append(qp.h)
+    for bound, sign in ((qp.lb, -1.0), (qp.ub, 1.0)):
+        if bound is not None:
+            finite = np.isfinite(bound)
+            ineq_c.append(sign * eye[finite])
+            ineq_d.append(sign * bound[finite])
+    C_in, d_in = np.vstack(ineq_c), np.concatenate(ineq_d)
+    C_eq = A if A is not None else np.zeros((0, n))
+    d_eq = qp.b if A is not None else np.zeros(0)
+    rel_slack = (d_in - C_in @ x0) / (1.0 + np.abs(d_in))
+    for threshold in (1e-8, 1e-7, 1e-6, 1e-5, 1e-4):
+        act = rel_slack <= threshold
+        C = np.vstack([C_in[act], C_eq])
+        d = np.concatenate([d_in[act], d_eq])
+        k = C.shape[0]
+        kkt = np.block([[P, C.T], [C, np.zeros((k, k))]])
+        sol = np.linalg.lstsq(kkt, np.concatenate([-qp.q, d]), rcond=None)[0]
+        x, lam = sol[:n], sol[n:]
+        n_in = int(act.sum())
+        if k and lam[:n_in].min(initial=0.0) < 0.0:
+            # Dependent active rows: the least-norm multipliers may have the wrong sign
+            # where others do not; look for sign-correct ones.
+            lo = np.r_[np.zeros(n_in), np.full(k - n_in, -np.inf)]
+            lam = lsq_linear(C.T, -(P @ x + qp.q), bounds=(lo, np.inf), method="bvls").x
+        scale = 1.0 + np.abs(lam).max(initial=0.0)
+        if (
+            np.abs(P @ x + qp.q + C.T @ lam).max() <= 1e-9 * scale
+            and np.all(C_in @ x - d_in <= 1e-9 * (1.0 + np.abs(d_in)))
+            and np.all(np.abs(C_eq @ x - d_eq) <= 1e-9 * (1.0 + np.abs(d_eq)))
+            and np.all(lam[:n_in] >= -1e-9 * scale)
+        ):
+            return x
+    return x0
 
 
 def _dense(M):

@@ -9,7 +9,13 @@ import sys
 import ferroqp
 import numpy as np
 import pytest
-from conftest import QP, clarabel_reference, kkt_residuals, random_feasible_qp
+from conftest import (
+    QP,
+    clarabel_reference,
+    exact_on_active_set,
+    kkt_residuals,
+    random_feasible_qp,
+)
 from ferroqp.bench.families import prediction_matrices
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -56,7 +62,8 @@ def test_agrees_with_clarabel(seed, n, m_ineq, m_eq, box, strictly_convex, spars
     obj_ref = qp.objective(ref.x)
     assert abs(sol.obj - obj_ref) <= 1e-9 * (1.0 + abs(obj_ref))
     if qp.strictly_convex:
-        np.testing.assert_allclose(sol.x, ref.x, atol=1e-8 * (1.0 + np.abs(ref.x).max()))
+        x_ref = exact_on_active_set(qp, ref.x)
+        np.testing.assert_allclose(sol.x, x_ref, atol=1e-8 * (1.0 + np.abs(x_ref).max()))
 
 
 def test_strictly_convex_duals_match_clarabel():
