@@ -186,7 +186,18 @@ def clarabel_reference(qp: QP) -> qpsolvers.Solution:
     return sol
 
 
-def exact_on_active_set(qp: QP, x_ref) -> np.ndarray:
+@dataclass
+class ExactSolution:
+    """The optimum of a strictly convex QP, certified by its KKT conditions; the duals (in
+    qpsolvers' convention) are None when the active rows are dependent (then not unique)."""
+
+    x: np.ndarray
+    z: np.ndarray | None
+    y: np.ndarray | None
+    z_box: np.ndarray | None
+
+
+def exact_on_active_set(qp: QP, x_ref) -> ExactSolution | None:
     """A strictly convex QP's optimum from the rows a reference point ``x_ref`` holds active.
 
     An interior-point reference stops about the square root of its gap away from the optimum
@@ -195,49 +206,63 @@ def exact_on_active_set(qp: QP, x_ref) -> np.ndarray:
     equality-constrained QP on the rows with slack below a threshold (G, A, the bounds) is
     solved directly, for thresholds from 1e-8 to 1e-4; the first solution that is feasible
     with nonnegative multipliers on its inequality rows is returned, which by the KKT
-    conditions is the optimum, exact to rounding. Otherwise ``x_ref`` is returned unchanged.
+    conditions is the optimum, exact to rounding. None if no threshold gives one.
     """
     x0 = np.asarray(x_ref, dtype=float)
     n = qp.n
     P, G, A = _dense(qp.P), _dense(qp.G), _dense(qp.A)
     eye = np.eye(n)
-    # Inequality rows as C x <= d with their slack at x0, then the equality rows.
-    ineq_c, ineq_d = [np.zeros((0, n))], [np.zeros(0)]
+    m_g = 0 if G is None else G.shape[0]
+    # Inequality rows as C x <= d, each with where its multiplier goes: (0, i) is z[i],
+    # (1, j) is -z_box[j] (a lower bound), (2, j) is z_box[j]; then the equality rows.
+    ineq_c, ineq_d, origin = [np.zeros((0, n))], [np.zeros(0)], []
     if G is not None:
         ineq_c.append(G)
         ineq_d.append(qp.h)
-    for bound, sign in ((qp.lb, -1.0), (qp.ub, 1.0)):
+        origin += [(0, i) for i in range(m_g)]
+    for kind, bound, sign in ((1, qp.lb, -1.0), (2, qp.ub, 1.0)):
         if bound is not None:
             finite = np.isfinite(bound)
             ineq_c.append(sign * eye[finite])
             ineq_d.append(sign * bound[finite])
+            origin += [(kind, j) for j in np.flatnonzero(finite)]
     C_in, d_in = np.vstack(ineq_c), np.concatenate(ineq_d)
     C_eq = A if A is not None else np.zeros((0, n))
     d_eq = qp.b if A is not None else np.zeros(0)
     rel_slack = (d_in - C_in @ x0) / (1.0 + np.abs(d_in))
     for threshold in (1e-8, 1e-7, 1e-6, 1e-5, 1e-4):
-        act = rel_slack <= threshold
+        act = np.flatnonzero(rel_slack <= threshold)
         C = np.vstack([C_in[act], C_eq])
         d = np.concatenate([d_in[act], d_eq])
-        k = C.shape[0]
+        k, n_in = C.shape[0], len(act)
         kkt = np.block([[P, C.T], [C, np.zeros((k, k))]])
         sol = np.linalg.lstsq(kkt, np.concatenate([-qp.q, d]), rcond=None)[0]
         x, lam = sol[:n], sol[n:]
-        n_in = int(act.sum())
-        if k and lam[:n_in].min(initial=0.0) < 0.0:
+        unique = np.linalg.matrix_rank(C) == k
+        if k and lam[:n_in].min(initial=0.0) < 0.0 and not unique:
             # Dependent active rows: the least-norm multipliers may have the wrong sign
             # where others do not; look for sign-correct ones.
             lo = np.r_[np.zeros(n_in), np.full(k - n_in, -np.inf)]
             lam = lsq_linear(C.T, -(P @ x + qp.q), bounds=(lo, np.inf), method="bvls").x
         scale = 1.0 + np.abs(lam).max(initial=0.0)
-        if (
+        if not (
             np.abs(P @ x + qp.q + C.T @ lam).max() <= 1e-9 * scale
             and np.all(C_in @ x - d_in <= 1e-9 * (1.0 + np.abs(d_in)))
             and np.all(np.abs(C_eq @ x - d_eq) <= 1e-9 * (1.0 + np.abs(d_eq)))
             and np.all(lam[:n_in] >= -1e-9 * scale)
         ):
-            return x
-    return x0
+            continue
+        if not unique:
+            return ExactSolution(x, None, None, None)
+        z, z_box = np.zeros(m_g), np.zeros(n)
+        for row, value in zip(act, lam[:n_in]):
+            kind, i = origin[row]
+            if kind == 0:
+                z[i] = value
+            else:
+                z_box[i] += value if kind == 2 else -value
+        return ExactSolution(x, z, lam[n_in:], z_box)
+    return None
 
 
 def _dense(M):

@@ -61,9 +61,18 @@ def test_agrees_with_clarabel(seed, n, m_ineq, m_eq, box, strictly_convex, spars
     ref = clarabel_reference(qp)
     obj_ref = qp.objective(ref.x)
     assert abs(sol.obj - obj_ref) <= 1e-9 * (1.0 + abs(obj_ref))
-    if qp.strictly_convex:
-        x_ref = exact_on_active_set(qp, ref.x)
-        np.testing.assert_allclose(sol.x, x_ref, atol=1e-8 * (1.0 + np.abs(x_ref).max()))
+    if not qp.strictly_convex:
+        return
+    # The optimum certified on Clarabel's active set (exact to rounding, where Clarabel's own
+    # point can be 1e-6 off along degenerate rows); Clarabel's point if none certifies.
+    exact = exact_on_active_set(qp, ref.x)
+    x_ref = ref.x if exact is None else exact.x
+    np.testing.assert_allclose(sol.x, x_ref, rtol=0, atol=1e-9 * (1.0 + np.abs(x_ref).max()))
+    if exact is not None and exact.z is not None:  # unique duals
+        for ours, theirs in ((sol.z, exact.z), (sol.y, exact.y), (sol.z_box, exact.z_box)):
+            if theirs is not None and theirs.size:
+                scale = 1.0 + np.abs(theirs).max()
+                np.testing.assert_allclose(ours, theirs, rtol=0, atol=1e-9 * scale)
 
 
 def test_strictly_convex_duals_match_clarabel():
