@@ -34,7 +34,6 @@ import ferroqp
 import mpc_families
 import nnls_mpc
 from ferroqp._core import CoreSolver
-from ferroqp._types import Result
 
 PICK = {
     "afti16": 10,
@@ -77,7 +76,7 @@ def stage_row(label: str, mpc, reps: int) -> str:
     )
     t_core = median_us(make, reps)
     t_both = median_us(lambda: make().solve(), reps)
-    raws = [Result.from_core(make().solve()) for _ in range(reps)]
+    raws = [make().solve() for _ in range(reps)]
     setup = 1e6 * float(np.median([r.setup_time for r in raws]))
     solve = 1e6 * float(np.median([r.solve_time for r in raws]))
     return (

@@ -204,6 +204,47 @@ def test_update_lower_and_upper_separately():
     assert res.y_box[1] < 0 and abs(res.y_box[0]) <= 1e-6
 
 
+@pytest.mark.parametrize("method", ["nnls", "admm"])
+def test_vector_updates_take_any_input_type(method):
+    # Float64 vectors go to the core in one call (Solver.update's fast path); lists, column
+    # vectors and float32 arrays are converted first. The same data must give the same solve.
+    rng = np.random.default_rng(3)
+    qp = random_feasible_qp(rng, n=12, m_ineq=10, m_eq=2, box=True)
+    data = canonical(qp, sparse=False)
+    new = {
+        "q": data["q"] + rng.normal(size=12),
+        "u": data["u"] + 0.1,
+        "lb": data["lb"] - 0.05,
+    }
+    results = []
+    for convert in (
+        lambda v: v,
+        lambda v: v.tolist(),
+        lambda v: v[:, None],
+        lambda v: v[::-1].copy()[::-1],  # a negative-stride float64 view
+    ):
+        s = ferroqp.Solver(**data, method=method, **EPS)
+        s.solve()
+        s.update(**{k: convert(v) for k, v in new.items()})
+        results.append(s.solve())
+    for res in results[1:]:
+        assert res.status == results[0].status == "solved"
+        np.testing.assert_array_equal(res.x, results[0].x)
+    # A float64 q with a list u: the general path, still all applied.
+    s = ferroqp.Solver(**data, method=method, **EPS)
+    s.solve()
+    s.update(q=new["q"], u=new["u"].tolist(), lb=new["lb"])
+    np.testing.assert_array_equal(s.solve().x, results[0].x)
+    # float32 is converted, to the same values as its float64 copy.
+    q32 = new["q"].astype(np.float32)
+    xs = []
+    for q in (q32, q32.astype(np.float64)):
+        s = ferroqp.Solver(**data, method=method, **EPS)
+        s.update(q=q)
+        xs.append(s.solve().x)
+    np.testing.assert_array_equal(xs[0], xs[1])
+
+
 def _same_pattern(M, rng, scale):
     M = spa.csc_matrix(M)
     M.sort_indices()

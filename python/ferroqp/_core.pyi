@@ -6,6 +6,8 @@ import numpy as np
 import numpy.typing as npt
 from typing_extensions import TypeAlias
 
+from ._types import Result
+
 FloatArray: TypeAlias = npt.NDArray[np.float64]
 IndexArray: TypeAlias = npt.NDArray[np.int64]
 
@@ -89,14 +91,18 @@ class CoreSolver:
     @property
     def method(self) -> str:
         """Name of the method this solver runs."""
-    def solve(self) -> tuple[Any, ...]:
-        """Solves with the GIL released; returns the fields of ``ferroqp.Result`` as a
-        tuple, in its order (the status as its value)."""
-    def update_q(self, q: FloatArray) -> None: ...
-    def update_bounds(self, l: FloatArray | None = None, u: FloatArray | None = None) -> None: ...
-    def update_variable_bounds(
-        self, lb: FloatArray | None = None, ub: FloatArray | None = None
-    ) -> None: ...
+    def solve(self) -> Result:
+        """Solves with the GIL released and returns the ``ferroqp.Result``."""
+    def update_vectors(
+        self,
+        q: Any = None,
+        l: Any = None,
+        u: Any = None,
+        lb: Any = None,
+        ub: Any = None,
+    ) -> bool:
+        """Applies q, (l, u), (lb, ub) in that order and returns True; applies nothing and
+        returns False when a given vector is not a 1-D float64 numpy array."""
     def update_p(self, p: MatrixSpec, p_upper: bool) -> None: ...
     def update_a(self, a: MatrixSpec) -> None: ...
     def warm_start(self, x: FloatArray | None = None, y: FloatArray | None = None) -> None: ...

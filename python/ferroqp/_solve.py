@@ -204,7 +204,7 @@ def _solve(
     core = make(solver, settings)
     if x0 is not None:
         core.warm_start(x0, None)
-    return Result.from_core(core.solve()), solver, None, m_ineq
+    return core.solve(), solver, None, m_ineq
 
 
 def _budgeted(
@@ -219,7 +219,7 @@ def _budgeted(
     nnls = make("nnls", {**settings, "nnls_max_changes": cap})
     if x0 is not None:
         nnls.warm_start(x0, None)
-    first = Result.from_core(nnls.solve())
+    first = nnls.solve()
     if first.status.value not in _HAND_OVER or (user_cap and cap >= user_cap):
         return first, "nnls", None  # done, infeasible, or the user's own cap or time limit
     st = dict(settings)
@@ -236,7 +236,7 @@ def _budgeted(
         admm.warm_start(first.x, y)
     elif x0 is not None:
         admm.warm_start(x0, None)  # the user's initial point, as for a plain ADMM solve
-    second = Result.from_core(admm.solve())
+    second = admm.solve()
     # Both stages ran: their times add up, whichever answer is kept.
     worse = _RANK.get(second.status.value, 2) > _RANK.get(first.status.value, 2)
     kept = first if worse else second

@@ -127,6 +127,10 @@ class Solver:
         converted before any is applied; the core then applies P, A, q, (l, u), (lb, ub) in
         that order, so if it rejects one, the updates before it stay applied.
         """
+        # Float64 vectors alone: one call, which applies them (or declines, for the
+        # conversions below).
+        if P is None and A is None and self._core.update_vectors(q, l, u, lb, ub):
+            return
         p_new = None if P is None else matrix_spec(self._matrix(P, "P"))
         a_new = None if A is None else matrix_spec(self._matrix(A, "A"))
         q, l, u = _vec(q, "q"), _vec(l, "l"), _vec(u, "u")
@@ -135,12 +139,7 @@ class Solver:
             self._core.update_p(p_new, self._p_upper)
         if a_new is not None:
             self._core.update_a(a_new)
-        if q is not None:
-            self._core.update_q(q)
-        if l is not None or u is not None:
-            self._core.update_bounds(l, u)
-        if lb is not None or ub is not None:
-            self._core.update_variable_bounds(lb, ub)
+        self._core.update_vectors(q, l, u, lb, ub)
 
     def warm_start(self, x: Any = None, y: Any = None) -> None:
         """Start the next solve from primal ``x`` (length n) and/or dual ``y`` (length m)."""
@@ -148,7 +147,7 @@ class Solver:
 
     def solve(self) -> Result:
         """Solve (the GIL is released meanwhile) and return the :class:`Result`."""
-        return Result.from_core(self._core.solve())
+        return self._core.solve()
 
     def iteration_bound(self, eps: float) -> int | None:
         """A-priori bound on the iterations needed to reach accuracy ``eps``.

@@ -105,12 +105,7 @@ class Result:
     message: str | None = None
     """Why the method stopped, when the status alone does not say."""
 
-    @classmethod
-    def from_core(cls, raw: tuple[Any, ...]) -> Result:
-        """Build a result from the tuple returned by ``_core.CoreSolver.solve`` (the fields
-        in order, the status as its value)."""
-        return cls(raw[0], raw[1], raw[2], _STATUS[raw[3]], *raw[4:])
 
-
-#: Status by value (an enum call costs more than this lookup).
+#: Status by value, for ``_core.CoreSolver.solve``, which builds results (an enum call costs
+#: more than this lookup).
 _STATUS = {s.value: s for s in Status}

@@ -13,6 +13,7 @@ use numpy::{
 };
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
+use pyo3::sync::PyOnceLock;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyString, PyTuple};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
@@ -487,10 +488,12 @@ impl CoreSolver {
         self.inner.method().as_str()
     }
 
-    /// Solves with the GIL released; returns the fields of `ferroqp.Result` as a tuple, in
-    /// its order (a dict, and the dataclass built from its keys, cost more than the solve
-    /// itself at n = 10).
-    fn solve<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
+    /// Solves with the GIL released; returns a `ferroqp.Result`, built here from its fields
+    /// in order (a dict, and the dataclass built from its keys, cost more than the solve
+    /// itself at n = 10; a tuple passed on to a Python constructor cost 0.1 µs more).
+    fn solve<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        static RESULT: PyOnceLock<Py<PyAny>> = PyOnceLock::new();
+        static STATUS: PyOnceLock<Py<PyDict>> = PyOnceLock::new();
         let inner = &mut self.inner;
         let sol = py.detach(|| guarded(|| inner.solve()))?;
         let certificate = match sol.certificate {
@@ -508,7 +511,10 @@ impl CoreSolver {
             sol.x.into_pyarray(py).into_any(),
             sol.y.into_pyarray(py).into_any(),
             sol.y_box.into_pyarray(py).into_any(),
-            sol.status.as_str().into_pyobject(py)?.into_any(),
+            STATUS
+                .import(py, "ferroqp._types", "_STATUS")?
+                .as_any()
+                .get_item(sol.status.as_str())?,
             sol.objective.into_pyobject(py)?.into_any(),
             sol.iterations.into_pyobject(py)?.into_any(),
             sol.prim_res.into_pyobject(py)?.into_any(),
@@ -522,34 +528,45 @@ impl CoreSolver {
             certificate,
             sol.message.into_pyobject(py)?.into_any(),
         ];
-        PyTuple::new(py, fields)
+        RESULT
+            .import(py, "ferroqp._types", "Result")?
+            .call1(PyTuple::new(py, fields)?)
     }
 
-    fn update_q(&mut self, q: &Bound<'_, PyAny>) -> PyResult<()> {
-        let q = vec_arg("q", q)?;
-        guarded(|| self.inner.update_q(&q))?.map_err(to_py)
-    }
-
-    #[pyo3(signature = (l=None, u=None))]
-    fn update_bounds(
+    /// Applies new q, (l, u) and (lb, ub), in that order, and returns true; or, when a given
+    /// vector is not a 1-D float64 numpy array, applies nothing and returns false (for the
+    /// caller's conversion). One call for the MPC loop's usual update, where three calls and
+    /// their Python-side checks cost a quarter of a warm solve at n = 10.
+    #[pyo3(signature = (q=None, l=None, u=None, lb=None, ub=None))]
+    fn update_vectors(
         &mut self,
+        q: Option<&Bound<'_, PyAny>>,
         l: Option<&Bound<'_, PyAny>>,
         u: Option<&Bound<'_, PyAny>>,
-    ) -> PyResult<()> {
-        let (l, u) = (opt_vec("l", l)?, opt_vec("u", u)?);
-        guarded(|| self.inner.update_bounds(l.as_deref(), u.as_deref()))?.map_err(to_py)
-    }
-
-    #[pyo3(signature = (lb=None, ub=None))]
-    fn update_variable_bounds(
-        &mut self,
         lb: Option<&Bound<'_, PyAny>>,
         ub: Option<&Bound<'_, PyAny>>,
-    ) -> PyResult<()> {
+    ) -> PyResult<bool> {
+        let given = [q, l, u, lb, ub];
+        if !given
+            .iter()
+            .all(|v| v.is_none_or(|v| v.is_none() || v.is_instance_of::<PyArray1<f64>>()))
+        {
+            return Ok(false);
+        }
+        let (q, l, u) = (opt_vec("q", q)?, opt_vec("l", l)?, opt_vec("u", u)?);
         let (lb, ub) = (opt_vec("lb", lb)?, opt_vec("ub", ub)?);
+        let inner = &mut self.inner;
         guarded(|| {
-            self.inner
-                .update_variable_bounds(lb.as_deref(), ub.as_deref())
+            if let Some(q) = &q {
+                inner.update_q(q)?;
+            }
+            if l.is_some() || u.is_some() {
+                inner.update_bounds(l.as_deref(), u.as_deref())?;
+            }
+            if lb.is_some() || ub.is_some() {
+                inner.update_variable_bounds(lb.as_deref(), ub.as_deref())?;
+            }
+            Ok(true)
         })?
         .map_err(to_py)
     }
