@@ -82,6 +82,20 @@ class CoreSolver:
         """A solver for a dense qpsolvers-form problem (float64 arrays, any strides),
         validated and stacked as ``[-inf; b] <= [G; A] x <= [h; b]`` in Rust; errors name
         the qpsolvers argument."""
+    @staticmethod
+    def dense_solve(
+        method: str,
+        p: FloatArray,
+        q: FloatArray,
+        g: FloatArray | None,
+        h: FloatArray | None,
+        a: FloatArray | None,
+        b: FloatArray | None,
+        lb: FloatArray | None,
+        ub: FloatArray | None,
+        settings: dict[str, Any],
+    ) -> Result:
+        """``dense_qp`` and ``solve`` in one call."""
     @property
     def n(self) -> int:
         """Number of variables."""

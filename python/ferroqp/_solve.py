@@ -125,8 +125,13 @@ def _bounded(lb: Any, ub: Any, n: int) -> int:
     return int(finite.sum())
 
 
+_F64 = np.dtype(np.float64)
+
+
 def _is_f64(value: Any, ndim: int) -> bool:
-    return type(value) is np.ndarray and value.dtype == np.float64 and value.ndim == ndim
+    # numpy's native float64 descriptor is one object: `is` costs half of `==` (a
+    # non-native byte order fails it and takes the general path, which converts).
+    return type(value) is np.ndarray and value.dtype is _F64 and value.ndim == ndim
 
 
 def _fast_dense(P: Any, q: Any, G: Any, h: Any, A: Any, b: Any, lb: Any, ub: Any) -> bool:
@@ -172,7 +177,8 @@ def _solve(
     if solver != "auto":
         resolve_method(solver)  # validates the name
     budget = None
-    if _fast_dense(P, q, G, h, A, b, lb, ub):
+    dense = _fast_dense(P, q, G, h, A, b, lb, ub)
+    if dense:
         n = q.shape[0]
         m_ineq = 0 if G is None else G.shape[0]
         if solver == "auto":
@@ -201,6 +207,9 @@ def _solve(
             raise problem_error("initvals", f"has length {x0.shape[0]}, expected n = {n}")
     if budget is not None:
         return (*_budgeted(make, settings, budget, x0), m_ineq)
+    if dense and x0 is None:
+        res = CoreSolver.dense_solve(solver, P, q, G, h, A, b, lb, ub, settings)
+        return res, solver, None, m_ineq
     core = make(solver, settings)
     if x0 is not None:
         core.warm_start(x0, None)
@@ -282,8 +291,8 @@ def solve_problem(
         G, h, A, b, lb, ub).
     solver :
         ``"auto"`` (see :func:`auto_plan`; ``None`` means the same) or a method name from
-        ``ferroqp.METHODS``. ``extras["method"]`` says what ran: a method name, or ``"nnls+admm"`` when "auto"
-        handed over from NNLS to ADMM (then ``extras["nnls_iterations"]`` holds NNLS's
+        ``ferroqp.METHODS``. ``extras["method"]`` says what ran: a method name, or
+        ``"nnls+admm"`` when "auto" handed over from NNLS to ADMM (then ``extras["nnls_iterations"]`` holds NNLS's
         active-set changes, the times are the sums of both stages, and the answer is the
         better-graded of the two).
     initvals :
@@ -301,7 +310,17 @@ def solve_problem(
     InvalidSettingsError
         If ``solver`` or a setting is unknown or out of range.
     """
-    data = tuple(getattr(problem, k, None) for k in ("P", "q", "G", "h", "A", "b", "lb", "ub"))
+    get = getattr
+    data = (
+        get(problem, "P", None),
+        get(problem, "q", None),
+        get(problem, "G", None),
+        get(problem, "h", None),
+        get(problem, "A", None),
+        get(problem, "b", None),
+        get(problem, "lb", None),
+        get(problem, "ub", None),
+    )
     res, method, nnls_iterations, m_ineq = _solve(data, solver, initvals, verbose, settings)
     certificate = res.certificate
     if certificate is not None and certificate[0] == "primal":

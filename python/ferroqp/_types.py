@@ -12,6 +12,10 @@ import numpy.typing as npt
 FloatArray = npt.NDArray[np.float64]
 
 
+#: The values of the statuses whose x is a solution (``Status.has_solution``).
+_WITH_SOLUTION = frozenset({"solved", "solved_inaccurate"})
+
+
 class Status(str, Enum):
     """How a solve ended. A status is a value, never an exception.
 
@@ -41,7 +45,8 @@ class Status(str, Enum):
     @property
     def has_solution(self) -> bool:
         """True for ``SOLVED`` and ``SOLVED_INACCURATE``: the returned x is a solution."""
-        return self in (Status.SOLVED, Status.SOLVED_INACCURATE)
+        # By value: looking the two members up on the class cost five times as much.
+        return self._value_ in _WITH_SOLUTION
 
 
 @dataclass

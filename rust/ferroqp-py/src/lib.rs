@@ -473,6 +473,26 @@ impl CoreSolver {
         Self::build(py, method, s, make)
     }
 
+    /// `dense_qp` and `solve` in one call: the usual path of `solve_problem`.
+    #[staticmethod]
+    #[pyo3(signature = (method, p, q, g, h, a, b, lb, ub, settings))]
+    #[allow(clippy::too_many_arguments)]
+    fn dense_solve<'py>(
+        py: Python<'py>,
+        method: &str,
+        p: &Bound<'_, PyAny>,
+        q: &Bound<'_, PyAny>,
+        g: Option<&Bound<'_, PyAny>>,
+        h: Option<&Bound<'_, PyAny>>,
+        a: Option<&Bound<'_, PyAny>>,
+        b: Option<&Bound<'_, PyAny>>,
+        lb: Option<&Bound<'_, PyAny>>,
+        ub: Option<&Bound<'_, PyAny>>,
+        settings: &Bound<'_, PyDict>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        Self::dense_qp(py, method, p, q, g, h, a, b, lb, ub, settings)?.solve(py)
+    }
+
     #[getter]
     fn n(&self) -> usize {
         self.inner.problem().n()
