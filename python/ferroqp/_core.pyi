@@ -28,6 +28,19 @@ class InvalidSettingsError(ValueError):
 def default_settings() -> dict[str, Any]:
     """The default settings, as a dict."""
 
+def dense_float64(
+    p: Any,
+    q: Any,
+    g: Any,
+    h: Any,
+    a: Any,
+    b: Any,
+    lb: Any,
+    ub: Any,
+) -> bool:
+    """True when every argument is a float64 numpy array of its dimension (2-D P, G, A;
+    1-D vectors) or None: the data ``CoreSolver.dense_qp`` reads in one pass."""
+
 def solve_qp(
     P: Any,
     q: Any,
@@ -82,20 +95,6 @@ class CoreSolver:
         """A solver for a dense qpsolvers-form problem (float64 arrays, any strides),
         validated and stacked as ``[-inf; b] <= [G; A] x <= [h; b]`` in Rust; errors name
         the qpsolvers argument."""
-    @staticmethod
-    def dense_solve(
-        method: str,
-        p: FloatArray,
-        q: FloatArray,
-        g: FloatArray | None,
-        h: FloatArray | None,
-        a: FloatArray | None,
-        b: FloatArray | None,
-        lb: FloatArray | None,
-        ub: FloatArray | None,
-        settings: dict[str, Any],
-    ) -> Result:
-        """``dense_qp`` and ``solve`` in one call."""
     @property
     def n(self) -> int:
         """Number of variables."""

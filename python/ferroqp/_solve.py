@@ -24,6 +24,7 @@ from ._core import (
     CoreSolver,
     InvalidSettingsError,
     default_settings,
+    dense_float64,
 )
 from ._solution import Solution
 from ._types import Result
@@ -125,28 +126,6 @@ def _bounded(lb: Any, ub: Any, n: int) -> int:
     return int(finite.sum())
 
 
-_F64 = np.dtype(np.float64)
-
-
-def _is_f64(value: Any, ndim: int) -> bool:
-    # numpy's native float64 descriptor is one object: `is` costs half of `==` (a
-    # non-native byte order fails it and takes the general path, which converts).
-    return type(value) is np.ndarray and value.dtype is _F64 and value.ndim == ndim
-
-
-def _fast_dense(P: Any, q: Any, G: Any, h: Any, A: Any, b: Any, lb: Any, ub: Any) -> bool:
-    """True for the common dense case: float64 numpy arrays of the right dimensions (any
-    strides), which ``CoreSolver.dense_qp`` validates and stacks in one pass in Rust."""
-    return (
-        _is_f64(P, 2)
-        and _is_f64(q, 1)
-        and (G is None or (_is_f64(G, 2) and _is_f64(h, 1)))
-        and (A is None or (_is_f64(A, 2) and _is_f64(b, 1)))
-        and (lb is None or _is_f64(lb, 1))
-        and (ub is None or _is_f64(ub, 1))
-    )
-
-
 def _dense_auto(
     n: int, G: Any, A: Any, lb: Any, ub: Any, settings: dict[str, Any]
 ) -> tuple[str, int | None]:
@@ -177,7 +156,8 @@ def _solve(
     if solver != "auto":
         resolve_method(solver)  # validates the name
     budget = None
-    dense = _fast_dense(P, q, G, h, A, b, lb, ub)
+    # Float64 numpy data is validated and stacked in one pass in Rust.
+    dense = dense_float64(P, q, G, h, A, b, lb, ub)
     if dense:
         n = q.shape[0]
         m_ineq = 0 if G is None else G.shape[0]
@@ -207,9 +187,6 @@ def _solve(
             raise problem_error("initvals", f"has length {x0.shape[0]}, expected n = {n}")
     if budget is not None:
         return (*_budgeted(make, settings, budget, x0), m_ineq)
-    if dense and x0 is None:
-        res = CoreSolver.dense_solve(solver, P, q, G, h, A, b, lb, ub, settings)
-        return res, solver, None, m_ineq
     core = make(solver, settings)
     if x0 is not None:
         core.warm_start(x0, None)

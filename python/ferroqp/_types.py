@@ -12,10 +12,6 @@ import numpy.typing as npt
 FloatArray = npt.NDArray[np.float64]
 
 
-#: The values of the statuses whose x is a solution (``Status.has_solution``).
-_WITH_SOLUTION = frozenset({"solved", "solved_inaccurate"})
-
-
 class Status(str, Enum):
     """How a solve ended. A status is a value, never an exception.
 
@@ -110,6 +106,9 @@ class Result:
     message: str | None = None
     """Why the method stopped, when the status alone does not say."""
 
+
+#: The values of the statuses whose x is a solution (read by ``Status.has_solution``).
+_WITH_SOLUTION = frozenset({Status.SOLVED.value, Status.SOLVED_INACCURATE.value})
 
 #: Status by value, for ``_core.CoreSolver.solve``, which builds results (an enum call costs
 #: more than this lookup).

@@ -6,7 +6,7 @@ use ferroqp::{
     Certificate, CscMatrix, DenseMatrix, Error, Matrix, Method, PolishStatus, Problem,
     SettingValue, Settings, Solver, Triangle,
 };
-use numpy::ndarray::Dimension;
+use numpy::ndarray::{Dimension, Ix1, Ix2};
 use numpy::{
     IntoPyArray, PyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1,
     PyUntypedArrayMethods,
@@ -249,13 +249,37 @@ fn triangle(upper: bool) -> Triangle {
     }
 }
 
-/// The method, settings and problem builder of a dense qpsolvers-form problem (`G x ≤ h`,
-/// `A x = b`, `lb ≤ x ≤ ub`), validated and stacked as `[−∞; b] ≤ [G; A] x ≤ [h; b]` in one
-/// pass over each array, with errors naming the qpsolvers argument. The builder runs
-/// without the GIL.
+/// True when every argument of a qpsolvers-form problem is a float64 numpy array of its
+/// dimension (2-D P, G, A; 1-D vectors) or None: the data [`dense_problem`] reads.
+#[pyfunction]
+#[pyo3(signature = (p, q, g, h, a, b, lb, ub))]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn dense_float64(
+    p: &Bound<'_, PyAny>,
+    q: &Bound<'_, PyAny>,
+    g: Option<&Bound<'_, PyAny>>,
+    h: Option<&Bound<'_, PyAny>>,
+    a: Option<&Bound<'_, PyAny>>,
+    b: Option<&Bound<'_, PyAny>>,
+    lb: Option<&Bound<'_, PyAny>>,
+    ub: Option<&Bound<'_, PyAny>>,
+) -> bool {
+    absent_or_f64::<Ix2>(Some(p))
+        && absent_or_f64::<Ix1>(Some(q))
+        && [g, a].into_iter().all(absent_or_f64::<Ix2>)
+        && [h, b, lb, ub].into_iter().all(absent_or_f64::<Ix1>)
+}
+
+/// True for no value or None, and for a float64 numpy array of `D`'s dimension.
+fn absent_or_f64<D: Dimension>(v: Option<&Bound<'_, PyAny>>) -> bool {
+    v.is_none_or(|v| v.is_none() || v.is_instance_of::<PyArray<f64, D>>())
+}
+
+/// The settings and problem builder of a dense qpsolvers-form problem (`G x ≤ h`, `A x = b`,
+/// `lb ≤ x ≤ ub`), validated and stacked as `[−∞; b] ≤ [G; A] x ≤ [h; b]` in one pass over
+/// each array, with errors naming the qpsolvers argument. The builder runs without the GIL.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn dense_problem(
-    method: Method,
     p: &Bound<'_, PyAny>,
     q: &Bound<'_, PyAny>,
     g: Option<&Bound<'_, PyAny>>,
@@ -265,11 +289,7 @@ pub(crate) fn dense_problem(
     lb: Option<&Bound<'_, PyAny>>,
     ub: Option<&Bound<'_, PyAny>>,
     settings: &Bound<'_, PyDict>,
-) -> PyResult<(
-    Method,
-    Settings,
-    impl FnOnce() -> ferroqp::Result<Problem> + Send,
-)> {
+) -> PyResult<(Settings, impl FnOnce() -> ferroqp::Result<Problem> + Send)> {
     // Pairs, then data, then settings, as in the general path (which checks P's finiteness
     // only in the core, after the settings: a NaN in P with a bad setting names the setting
     // there, P here).
@@ -360,7 +380,7 @@ pub(crate) fn dense_problem(
     };
     let (lb, ub) = (opt_vec("lb", lb)?, opt_vec("ub", ub)?);
     let s = settings_from(settings)?;
-    Ok((method, s, move || {
+    Ok((s, move || {
         let mut pr = Problem::new(Matrix::Dense(p), Triangle::Full, q)?;
         if let Some(a) = constraints {
             pr = pr.with_constraints(Matrix::Dense(a), Some(l), Some(u))?;
@@ -469,28 +489,8 @@ impl CoreSolver {
         settings: &Bound<'_, PyDict>,
     ) -> PyResult<Self> {
         let method = method.parse().map_err(to_py)?;
-        let (method, s, make) = dense_problem(method, p, q, g, h, a, b, lb, ub, settings)?;
+        let (s, make) = dense_problem(p, q, g, h, a, b, lb, ub, settings)?;
         Self::build(py, method, s, make)
-    }
-
-    /// `dense_qp` and `solve` in one call: the usual path of `solve_problem`.
-    #[staticmethod]
-    #[pyo3(signature = (method, p, q, g, h, a, b, lb, ub, settings))]
-    #[allow(clippy::too_many_arguments)]
-    fn dense_solve<'py>(
-        py: Python<'py>,
-        method: &str,
-        p: &Bound<'_, PyAny>,
-        q: &Bound<'_, PyAny>,
-        g: Option<&Bound<'_, PyAny>>,
-        h: Option<&Bound<'_, PyAny>>,
-        a: Option<&Bound<'_, PyAny>>,
-        b: Option<&Bound<'_, PyAny>>,
-        lb: Option<&Bound<'_, PyAny>>,
-        ub: Option<&Bound<'_, PyAny>>,
-        settings: &Bound<'_, PyDict>,
-    ) -> PyResult<Bound<'py, PyAny>> {
-        Self::dense_qp(py, method, p, q, g, h, a, b, lb, ub, settings)?.solve(py)
     }
 
     #[getter]
@@ -566,11 +566,7 @@ impl CoreSolver {
         lb: Option<&Bound<'_, PyAny>>,
         ub: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<bool> {
-        let given = [q, l, u, lb, ub];
-        if !given
-            .iter()
-            .all(|v| v.is_none_or(|v| v.is_none() || v.is_instance_of::<PyArray1<f64>>()))
-        {
+        if ![q, l, u, lb, ub].into_iter().all(absent_or_f64::<Ix1>) {
             return Ok(false);
         }
         let (q, l, u) = (opt_vec("q", q)?, opt_vec("l", l)?, opt_vec("u", u)?);
@@ -657,6 +653,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(mpc::dare, m)?)?;
     m.add_function(wrap_pyfunction!(default_settings, m)?)?;
     m.add_function(wrap_pyfunction!(one_shot::solve_qp, m)?)?;
+    m.add_function(wrap_pyfunction!(dense_float64, m)?)?;
     m.add("AUTO_NNLS_MAX_N", one_shot::AUTO_NNLS_MAX_N)?;
     m.add("AUTO_NNLS_MAX_ROWS", one_shot::AUTO_NNLS_MAX_ROWS)?;
     Ok(())

@@ -4,7 +4,7 @@
 //! of a small solve. Every other call goes on to the Python implementation,
 //! `ferroqp._solve._solve_qp`, looked up once per process.
 
-use crate::{dense_problem, guarded, to_py};
+use crate::{dense_float64, dense_problem, guarded, to_py};
 use ferroqp::{Method, Solver};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyUntypedArrayMethods};
 use pyo3::prelude::*;
@@ -41,29 +41,6 @@ fn fast_method(
     let n = q.cast::<PyArray1<f64>>().ok()?.len();
     let rows = rows_of(g)? + rows_of(a)?;
     (n <= AUTO_NNLS_MAX_N && rows + n <= AUTO_NNLS_MAX_ROWS).then_some(Method::Nnls)
-}
-
-/// True when every argument is a float64 numpy array of its dimension, or None.
-#[allow(clippy::too_many_arguments)]
-fn all_dense(
-    p: &Bound<'_, PyAny>,
-    q: &Bound<'_, PyAny>,
-    g: Option<&Bound<'_, PyAny>>,
-    h: Option<&Bound<'_, PyAny>>,
-    a: Option<&Bound<'_, PyAny>>,
-    b: Option<&Bound<'_, PyAny>>,
-    lb: Option<&Bound<'_, PyAny>>,
-    ub: Option<&Bound<'_, PyAny>>,
-) -> bool {
-    let absent = |v: Option<&Bound<'_, PyAny>>| v.is_none_or(|v| v.is_none());
-    p.is_instance_of::<PyArray2<f64>>()
-        && q.is_instance_of::<PyArray1<f64>>()
-        && [g, a]
-            .iter()
-            .all(|&m| absent(m) || m.is_some_and(|m| m.is_instance_of::<PyArray2<f64>>()))
-        && [h, b, lb, ub]
-            .iter()
-            .all(|&v| absent(v) || v.is_some_and(|v| v.is_instance_of::<PyArray1<f64>>()))
 }
 
 /// Solve a quadratic program, qpsolvers style.
@@ -139,10 +116,10 @@ pub(crate) fn solve_qp<'py>(
     // Any value but None goes on as given, for the settings' own check (a bool).
     let off = PyBool::new(py, false);
     let verbose = verbose.filter(|v| !v.is_none()).unwrap_or(off.as_any());
-    let fast = initvals.is_none_or(|v| v.is_none()) && all_dense(P, q, G, h, A, b, lb, ub);
+    let fast = initvals.is_none_or(|v| v.is_none()) && dense_float64(P, q, G, h, A, b, lb, ub);
     if let Some(method) = fast.then(|| fast_method(solver, q, G, A)).flatten() {
         settings.set_item(pyo3::intern!(py, "verbose"), verbose)?;
-        let (method, s, make) = dense_problem(method, P, q, G, h, A, b, lb, ub, &settings)?;
+        let (s, make) = dense_problem(P, q, G, h, A, b, lb, ub, &settings)?;
         // Setup and solve in one release of the GIL.
         let sol = py
             .detach(|| {

@@ -3,7 +3,7 @@
 
 use crate::error::{Error, Result};
 use crate::linalg::{DenseCholesky, SparseLdl};
-use crate::matrix::{CscMatrix, DenseMatrix, Matrix};
+use crate::matrix::{axpy, CscMatrix, DenseMatrix, Matrix};
 use crate::Settings;
 
 /// Which part of `P` the caller passes.
@@ -542,9 +542,7 @@ impl Problem {
                 out.fill(0.0);
                 for (&yi, row) in y.iter().zip(d.data().chunks_exact(d.ncols().max(1))) {
                     if yi != 0.0 {
-                        for (o, &a) in out.iter_mut().zip(row) {
-                            *o += yi * a;
-                        }
+                        axpy(yi, row, out);
                     }
                 }
                 return;
