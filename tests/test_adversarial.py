@@ -145,6 +145,18 @@ FOUND_BY_THE_FULL_BATTERY = [
     ("mixed_scale", 237),
     ("mixed_scale", 556),
     ("mixed_scale", 360),
+    # A certificate's residual r = Aᵀy + y_box was bounded by |r_j| times the largest bound
+    # of boxed variables only: a variable bounded below at -2.3e4 with r_j > 0 lowers rᵀx by
+    # more than the support (192), and unboxed columns got no allowance at all (188, 270,
+    # 346, 717: residuals a third of the column's own terms, at feasible points of 1e4).
+    ("mixed_scale", 188),
+    ("mixed_scale", 192),
+    ("mixed_scale", 270),
+    ("mixed_scale", 346),
+    ("mixed_scale", 717),
+    # Curvature 1.1e-8 along a column 1e16 times smaller than another put the minimum at
+    # 3.6e4, past a reach of 1e4 from NNLS's early iterate: a false unbounded direction.
+    ("mixed_scale", 617),
 ]
 
 

@@ -103,7 +103,7 @@ fn rank(status: Status) -> u8 {
 }
 
 /// Whether `a` is a better answer than `b`: a better status, or the same with its point
-/// closer to the tolerances.
+/// closer to the tolerances (an ungraded point, left so at a time limit, is the farthest).
 fn better(a: &Solution, b: &Solution, problem: &Problem, s: &Settings) -> bool {
     let (ra, rb) = (rank(a.status), rank(b.status));
     if ra != rb {
@@ -111,6 +111,9 @@ fn better(a: &Solution, b: &Solution, problem: &Problem, s: &Settings) -> bool {
     }
     let mut w = GradeWork::new(problem.n(), problem.m());
     let mut distance = |sol: &Solution| {
+        if sol.prim_res.is_nan() {
+            return f64::INFINITY;
+        }
         Grade::of(problem, (&sol.x, &sol.y, &sol.y_box), &mut w)
             .map_or(f64::INFINITY, |g| g.distance(s))
     };

@@ -23,6 +23,11 @@ use crate::{Certificate, Problem, Settings, Solution, Status};
 /// `SolvedInaccurate`: residuals and gap within this many times the tolerances.
 pub(crate) const INACCURATE_FACTOR: f64 = 10.0;
 
+/// The most multiply-adds of grading (products with P, A and Aᵀ, about 1 ms) done after the
+/// time limit has passed: grading a dense n = 3000 point takes 20 ms, four times the 5 ms a
+/// solve may overrun its limit by.
+const GRADE_FLOPS_WHEN_LATE: usize = 2_000_000;
+
 /// Why a method stopped iterating; the status then follows from the point ([`status`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) enum Stop {
@@ -223,7 +228,10 @@ pub(crate) fn status(grade: Option<&Grade>, s: &Settings, stop: Stop) -> Status 
 }
 
 /// A [`Solution`] for the point `(x, y, y_box)` at which a method stopped for `stop`, graded
-/// by [`status`]; the method fills in its own counts, times and diagnostics.
+/// by [`status`]; the method fills in its own counts, times and diagnostics. A point reached
+/// at the time limit or on an interrupt is graded only if that is cheap
+/// ([`GRADE_FLOPS_WHEN_LATE`]); otherwise it is returned ungraded, with its status from the
+/// stop and NaN residuals.
 pub(crate) fn graded(
     problem: &Problem,
     s: &Settings,
@@ -231,7 +239,13 @@ pub(crate) fn graded(
     stop: Stop,
     w: &mut GradeWork,
 ) -> (Solution, Option<Grade>) {
-    let grade = Grade::of(problem, (&x, &y, &y_box), w);
+    let late = matches!(stop, Stop::TimeLimit | Stop::Interrupted);
+    let grade_flops = problem.p().values().len() + 2 * problem.a().values().len();
+    let grade = if late && grade_flops > GRADE_FLOPS_WHEN_LATE {
+        None
+    } else {
+        Grade::of(problem, (&x, &y, &y_box), w)
+    };
     let status = status(grade.as_ref(), s, stop);
     let (prim_res, dual_res, gap, objective) = grade
         .map_or((f64::NAN, f64::NAN, f64::NAN, f64::NAN), |g| {
@@ -269,9 +283,8 @@ pub(crate) fn without_point(
 /// 1e-4), multipliers only on finite
 /// bounds, and a support `Σ y⁺u + y⁻l` so negative that every point within the variable
 /// bounds violates some row by more than the primal tolerance: `−support − reach >
-/// tol·‖(y, y_box)‖₁`, where `reach` bounds `|(Aᵀy + y_box)ᵀx|` by the largest `|x_j|` the
-/// bounds of each boxed variable allow (columns scaled by 1e-4 put feasible points at 1e4)
-/// and by `x_scale` (‖x‖₁ of the method's iterate, 0 when none) for the others, and
+/// tol·‖(y, y_box)‖₁`, where `reach` bounds `−rᵀx` (`r = Aᵀy + y_box`) from above over the
+/// variable bounds ([`reach`]), and
 /// `tol = max(eps_prim_inf, eps_abs + eps_rel·(largest bound in the support))`.
 pub(crate) fn primal_certificate(
     problem: &Problem,
@@ -287,28 +300,13 @@ pub(crate) fn primal_certificate(
     y.iter_mut()
         .chain(y_box.iter_mut())
         .for_each(|v| *v /= norm);
-    let mut aty = vec![0.0; problem.n()];
-    problem.a_t_mul(&y, &mut aty);
+    let mut r = vec![0.0; problem.n()];
+    problem.a_t_mul(&y, &mut r);
     let mut size = vec![0.0; problem.n()];
     problem.a_abs_t_mul(&y, &mut size);
-    let terms = size
-        .iter()
-        .zip(&y_box)
-        .fold(0.0f64, |a, (s, v)| a.max(s + v.abs()));
-    // |rᵀx| ≤ Σ_boxed |r_j|·X_j + max_free |r_j|·‖x‖₁
-    let (mut residual, mut boxed, mut free) = (0.0f64, 0.0, 0.0f64);
-    for (j, (u, v)) in aty.iter().zip(&y_box).enumerate() {
-        let r = (u + v).abs();
-        residual = residual.max(r);
-        let (lo, hi) = (lower_bound(problem.lb()[j]), upper_bound(problem.ub()[j]));
-        if lo.is_finite() && hi.is_finite() {
-            boxed += r * lo.abs().max(hi.abs());
-        } else {
-            free = free.max(r);
-        }
-    }
-    let reach = boxed + free * x_scale;
-    if residual > s.eps_prim_inf * terms {
+    size.iter_mut().zip(&y_box).for_each(|(s, v)| *s += v.abs());
+    r.iter_mut().zip(&y_box).for_each(|(r, v)| *r += v);
+    if inf_norm(&r) > s.eps_prim_inf * inf_norm(&size) {
         return None;
     }
     let (mut support, mut l1, mut bound) = (0.0, 0.0, 0.0f64);
@@ -326,14 +324,49 @@ pub(crate) fn primal_certificate(
         }
     }
     let tol = s.eps_prim_inf.max(s.eps_abs + s.eps_rel * bound);
+    let reach = reach(problem, &r, &size, s.eps_prim_inf, x_scale)?;
     (-support - reach > tol * l1).then_some(Certificate::PrimalInfeasible { y, y_box })
+}
+
+/// An upper bound on `−rᵀx` over the variable bounds, for the residual `r = Aᵀy + y_box` of a
+/// certificate whose terms have the size `size = |A|ᵀ|y| + |y_box|` per column; `None` when
+/// there is none. Column j contributes `−r_j` times the bound x_j moves to in the direction
+/// that lowers `rᵀx`: the sign matters, since on mixed-scale data a variable bounded below
+/// at −2.3e4 with r_j = 2e-7 lowers rᵀx by 4.6e-3 and refutes a support of −2.8e-3, whatever
+/// its upper side. Where that direction is unbounded nothing bounds x_j, so r_j must be
+/// rounding relative to the column's own terms (`eps_prim_inf·size_j`: a column scaled by
+/// 1e-4 carries feasible points at 1e4, and a residual small against the largest column can
+/// be a third of its own), and these columns contribute `max |r_j|·x_scale`, with `x_scale`
+/// the ‖x‖₁ of the method's iterate (0 when none).
+fn reach(problem: &Problem, r: &[f64], size: &[f64], eps: f64, x_scale: f64) -> Option<f64> {
+    let (mut bounded, mut open) = (0.0, 0.0f64);
+    let bounds = problem.lb().iter().zip(problem.ub());
+    for ((&r, &size), (&lo, &hi)) in r.iter().zip(size).zip(bounds) {
+        if r == 0.0 {
+            continue;
+        }
+        let towards = if r > 0.0 {
+            lower_bound(lo)
+        } else {
+            upper_bound(hi)
+        };
+        if towards.is_finite() {
+            bounded += (-r * towards).max(0.0);
+        } else if r.abs() <= eps * size {
+            open = open.max(r.abs());
+        } else {
+            return None;
+        }
+    }
+    Some(bounded + open * x_scale)
 }
 
 /// Checks and normalizes a candidate dual-infeasibility certificate (an unbounded descent
 /// direction `dx`, OSQP's test): with `‖dx‖∞ = 1`, `‖P dx‖∞ ≤ eps_dual_inf`,
 /// `qᵀdx < −eps_dual_inf`, and `A dx`, `dx` inside the recession cone of the bounds within
 /// `eps_dual_inf`; and the objective must not turn up along `dx` within `1/eps_dual_inf`
-/// times the scale `x_scale` (‖x‖∞ of the method's iterate) of the point it was found at.
+/// times the scale `x_scale` (‖x‖∞ of the method's iterate, at least 1) of the point it was
+/// found at and times the [`column_spread`] of the data.
 pub(crate) fn dual_certificate(
     problem: &Problem,
     mut dx: Vec<f64>,
@@ -352,7 +385,8 @@ pub(crate) fn dual_certificate(
     }
     let mut px = vec![0.0; problem.n()];
     problem.p_mul(&dx, &mut px);
-    if inf_norm(&px) > eps || turns_up(&dx, &px, qdx, x_scale.max(1.0) / eps) {
+    let reach = x_scale.max(1.0) * column_spread(problem) / eps;
+    if inf_norm(&px) > eps || turns_up(&dx, &px, qdx, reach) {
         return None;
     }
     let mut adx = vec![0.0; problem.m()];
@@ -366,6 +400,30 @@ pub(crate) fn dual_certificate(
         return None;
     }
     Some(Certificate::DualInfeasible { dx })
+}
+
+/// How much the columns of `[P; A]` differ in size: the largest ∞-norm over the smallest
+/// non-zero one (1 when all are zero). A variable whose column is F times smaller than
+/// another's can have feasible points F times larger (columns scaled by 1e-4 put optima at
+/// 1e4, which a reach of 1e4 from a point at 1 would call unbounded).
+fn column_spread(problem: &Problem) -> f64 {
+    let n = problem.n();
+    let (mut p, mut a) = (vec![0.0; n], vec![0.0; n]);
+    problem.p().col_inf_norms(!problem.p().is_dense(), &mut p);
+    problem.a().col_inf_norms(false, &mut a);
+    let (lo, hi) = p
+        .iter()
+        .zip(&a)
+        .map(|(p, a)| p.max(*a))
+        .filter(|&v| v > 0.0)
+        .fold((f64::INFINITY, 0.0f64), |(lo, hi), v| {
+            (lo.min(v), hi.max(v))
+        });
+    if hi > 0.0 {
+        hi / lo
+    } else {
+        1.0
+    }
 }
 
 /// Whether the objective `t·qᵀdx + ½t²·dxᵀP dx` along `dx` (with `px = P dx`) has its
@@ -438,6 +496,35 @@ mod tests {
     }
 
     #[test]
+    fn a_large_point_stopped_by_the_clock_is_returned_ungraded() {
+        let s = Settings::default();
+        let n = 1500; // P alone has 2.25e6 values: grading would take about 1 ms
+        let mut p = vec![0.0; n * n];
+        (0..n).for_each(|i| p[i * n + i] = 1.0);
+        let big = problem(&p, &vec![-1.0; n], &[], &[], &[]);
+        let point = || (vec![1.0; n], vec![], vec![0.0; n]);
+        let mut w = GradeWork::new(n, 0);
+        let (sol, grade) = graded(&big, &s, point(), Stop::TimeLimit, &mut w);
+        assert!(grade.is_none() && sol.prim_res.is_nan());
+        assert_eq!(sol.status, Status::TimeLimit);
+        assert_eq!(sol.x, vec![1.0; n]);
+        // The same point at the iteration limit is graded (and optimal).
+        let (sol, _) = graded(&big, &s, point(), Stop::IterationLimit, &mut w);
+        assert_eq!(sol.status, Status::Solved);
+        // A small point is graded at the time limit too.
+        let small = problem(&[1.0], &[-1.0], &[], &[], &[]);
+        let mut w = GradeWork::new(1, 0);
+        let (sol, _) = graded(
+            &small,
+            &s,
+            (vec![1.0], vec![], vec![0.0]),
+            Stop::TimeLimit,
+            &mut w,
+        );
+        assert_eq!(sol.status, Status::Solved);
+    }
+
+    #[test]
     fn certificates_need_an_inconsistency_beyond_the_tolerance() {
         let s = Settings::default();
         // 0·x ≤ −2.8e-17: violated by every x by 2.8e-17 only, which is feasible.
@@ -458,6 +545,59 @@ mod tests {
     }
 
     #[test]
+    fn certificate_reach_follows_the_sign_of_the_residual() {
+        let s = Settings {
+            eps_abs: 1e-9,
+            eps_rel: 0.0,
+            ..Settings::default()
+        };
+        // (1 + 2e-7)·x ≤ −1.5e4·(1 + 2e-7) and −x ≤ 1.5e4: feasible at x = −1.5e4 (mixed-scale
+        // data), yet y = (1, 1) leaves r = 2e-7 against a support of −3e-3.
+        let inf = f64::INFINITY;
+        let a = [1.0 + 2e-7, -1.0];
+        let u = [-1.5e4 * (1.0 + 2e-7), 1.5e4];
+        let with_bounds = |lb: f64, ub: f64| {
+            problem(&[1.0], &[0.0], &a, &[-inf, -inf], &u)
+                .with_bounds(Some(vec![lb]), Some(vec![ub]))
+                .unwrap()
+        };
+        let y = || vec![1.0, 1.0];
+        // x ≥ −2.3e4 lets rᵀx fall to −4.6e-3, below the support: no proof, whatever ub is.
+        assert!(primal_certificate(&with_bounds(-2.3e4, inf), y(), vec![0.0], &s, 0.0).is_none());
+        // Bounded only above, the lowering side is open: the iterate's ‖x‖₁ is the reach.
+        let open = with_bounds(-inf, 0.0);
+        assert!(primal_certificate(&open, y(), vec![0.0], &s, 1.5e4).is_none());
+        // x ≥ −1e4 makes the rows inconsistent, and the same y proves it.
+        assert!(primal_certificate(&with_bounds(-1e4, inf), y(), vec![0.0], &s, 0.0).is_some());
+    }
+
+    #[test]
+    fn an_unbounded_column_needs_a_residual_at_rounding_level_of_its_own_terms() {
+        let s = Settings::default();
+        // 1e-4·x0 + x1 ≤ 0 and −1.3e-4·x0 − x1 ≤ −0.4 with x1 in [−2, 2]: feasible at
+        // x0 = 1.5e4. y = (1, 1) leaves r = (−3e-5, 0), small against the x1 column's terms
+        // but a seventh of x0's, and x0 may grow without bound where rᵀx falls.
+        let inf = f64::INFINITY;
+        let a = [1e-4, 1.0, -1.3e-4, -1.0];
+        let with_ub = |ub0: f64| {
+            problem(
+                &[1.0, 0.0, 0.0, 1.0],
+                &[0.0; 2],
+                &a,
+                &[-inf, -inf],
+                &[0.0, -0.4],
+            )
+            .with_bounds(Some(vec![-inf, -2.0]), Some(vec![ub0, 2.0]))
+            .unwrap()
+        };
+        let certificate =
+            |pr: &Problem| primal_certificate(pr, vec![1.0, 1.0], vec![0.0; 2], &s, 0.0);
+        assert!(certificate(&with_ub(inf)).is_none());
+        // x0 ≤ 1e4 closes that side (rᵀx ≥ −0.3 > −0.4): infeasible, and y proves it.
+        assert!(certificate(&with_ub(1e4)).is_some());
+    }
+
+    #[test]
     fn dual_certificate_is_an_unbounded_descent_direction() {
         let s = Settings::default();
         // min −x s.t. x ≥ 0 (row): unbounded along +x.
@@ -474,5 +614,15 @@ mod tests {
         // Without curvature the same direction is a certificate at any scale.
         let pr = problem(&[0.0], &[-1.18e-4], &[1.0], &[3641.0], &[f64::INFINITY]);
         assert!(dual_certificate(&pr, vec![1.0], 3641.0, &s).is_some());
+        // Mixed scales: x1's column is 1e16 times smaller than x0's, and its curvature of
+        // 1.13e-8 puts the minimum at 3.6e4 (found from a point at 1): bounded.
+        let inf = f64::INFINITY;
+        let (l, u) = ([-inf, -inf], [inf, inf]);
+        let eye = [1.0, 0.0, 0.0, 1.0];
+        let pr = problem(&[1e8, 0.0, 0.0, 1.13e-8], &[0.0, -4.07e-4], &eye, &l, &u);
+        assert!(dual_certificate(&pr, vec![0.0, 1.0], 1.0, &s).is_none());
+        // With no curvature the spread does not matter, nor an error of 1e-13 in dx.
+        let pr = problem(&[1e8, 0.0, 0.0, 0.0], &[0.0, -1.0], &eye, &l, &u);
+        assert!(dual_certificate(&pr, vec![1e-13, 1.0], 1.0, &s).is_some());
     }
 }
