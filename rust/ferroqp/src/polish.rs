@@ -3,12 +3,14 @@
 //! factorization with iterative refinement, and let the caller keep the result only if the
 //! status rule grades it better.
 
-use crate::constraints::Constraints;
-use crate::linalg::SparseLdl;
+use crate::constraints::{self, Constraints};
+use crate::linalg::{DenseCholesky, SparseLdl};
 use crate::matrix::{CscMatrix, Matrix};
+use crate::memory;
 use crate::problem::{lower_bound, upper_bound};
 use crate::watch::Watch;
 use crate::{Problem, Settings};
+use faer::Mat;
 
 /// Rounds of [`polish_repaired`], each dropping the rows of wrong-signed multipliers or adding
 /// the rows the last polished point violates.
@@ -94,6 +96,213 @@ fn rows_of(cons: &Constraints, n: usize) -> Vec<Vec<(usize, f64)>> {
     rows
 }
 
+/// From this dimension of the reduced KKT system on, dense data is polished through the dense
+/// normal form: the sparse LDLᵀ of a dense KKT matrix at n = 1000 took 2.4 s, at n = 3000
+/// 40 s, against a dense Cholesky's fraction of a second.
+const DENSE_MIN_DIM: usize = 400;
+
+/// The regularized reduced KKT matrix `Kδ = [P + δI, Āᵀ; Ā, −δI]` (Ā: the active rows),
+/// factored, with the unregularized `K0` for iterative refinement.
+enum ReducedKkt<'a> {
+    /// The upper triangle of Kδ, K0's values on the same pattern, and Kδ's LDLᵀ.
+    Sparse {
+        kreg: CscMatrix,
+        k0: Vec<f64>,
+        ldl: Box<SparseLdl>,
+    },
+    /// Kδ through its normal form `P + δI + ĀᵀĀ/δ` (dense P and A): `x` from the Cholesky
+    /// factor, then `y = (Āx − b₂)/δ`; `rows` (all rows of Ā) and `cols` are scratch.
+    Dense {
+        p: &'a Matrix,
+        cons: &'a Constraints,
+        act: &'a [usize],
+        delta: f64,
+        chol: DenseCholesky,
+        rows: Vec<f64>,
+        cols: Vec<f64>,
+    },
+}
+
+impl<'a> ReducedKkt<'a> {
+    /// Factors Kδ for the active rows `act`; `None` when it is singular, memory is short, or
+    /// the watch rang.
+    fn factor(
+        p: &'a Matrix,
+        cons: &'a Constraints,
+        act: &'a [usize],
+        delta: f64,
+        order: Option<Vec<usize>>,
+        watch: &Watch,
+    ) -> Option<Self> {
+        let n = p.nrows();
+        let dense = p.is_dense() && cons.a.is_dense() && n + act.len() >= DENSE_MIN_DIM;
+        if dense {
+            Self::factor_dense(p, cons, act, delta, watch)
+        } else {
+            Self::factor_sparse(p, cons, act, delta, order, watch)
+        }
+    }
+
+    fn factor_dense(
+        p: &'a Matrix,
+        cons: &'a Constraints,
+        act: &'a [usize],
+        delta: f64,
+        watch: &Watch,
+    ) -> Option<Self> {
+        let (n, m) = (p.nrows(), cons.m());
+        memory::ensure_available(
+            memory::dense_bytes(n, n) + memory::dense_bytes(m, n),
+            "the polishing factorization",
+        )
+        .ok()?;
+        let mut weights = vec![0.0; cons.rows()];
+        act.iter().for_each(|&r| weights[r] = 1.0 / delta);
+        let mut chol = DenseCholesky::new(n);
+        let mut weighted = Mat::zeros(m, n);
+        constraints::factor_normal_form(&mut chol, &mut weighted, p, cons, delta, &weights, watch)
+            .ok()?;
+        Some(Self::Dense {
+            p,
+            cons,
+            act,
+            delta,
+            chol,
+            rows: vec![0.0; cons.rows()],
+            cols: vec![0.0; n],
+        })
+    }
+
+    fn factor_sparse(
+        p: &Matrix,
+        cons: &Constraints,
+        act: &[usize],
+        delta: f64,
+        order: Option<Vec<usize>>,
+        watch: &Watch,
+    ) -> Option<Self> {
+        let n = p.nrows();
+        let rows = rows_of(cons, n);
+        let na = act.len();
+        let dim = n + na;
+        let p_up = match p {
+            Matrix::Sparse(s) => s.clone(),
+            Matrix::Dense(d) => CscMatrix::from_dense(d).upper_triangle(),
+        };
+        let mut colptr = vec![0];
+        let mut rowind = Vec::with_capacity(p_up.nnz() + n + na);
+        let mut k0 = Vec::with_capacity(p_up.nnz() + n + na);
+        let mut reg = Vec::with_capacity(p_up.nnz() + n + na);
+        for j in 0..n {
+            let mut has_diag = false;
+            for (i, v) in p_up.col(j) {
+                rowind.push(i);
+                k0.push(v);
+                reg.push(if i == j { v + delta } else { v });
+                has_diag |= i == j;
+            }
+            if !has_diag {
+                rowind.push(j);
+                k0.push(0.0);
+                reg.push(delta);
+            }
+            colptr.push(rowind.len());
+        }
+        for (k, &r) in act.iter().enumerate() {
+            for &(j, v) in &rows[r] {
+                rowind.push(j);
+                k0.push(v);
+                reg.push(v);
+            }
+            rowind.push(n + k);
+            k0.push(0.0);
+            reg.push(-delta);
+            colptr.push(rowind.len());
+        }
+        let kreg = CscMatrix::new("KKT", dim, dim, colptr, rowind, reg).ok()?;
+        let (mut ldl, map) = match order {
+            Some(order) => SparseLdl::analyze_ordered(&kreg, order),
+            None => SparseLdl::analyze(&kreg),
+        };
+        for (&slot, &v) in map.iter().zip(kreg.values()) {
+            ldl.values_mut()[slot] = v;
+        }
+        ldl.factor(watch).ok()?;
+        let ldl = Box::new(ldl);
+        Some(Self::Sparse { kreg, k0, ldl })
+    }
+
+    /// `b ← Kδ⁻¹ b`.
+    fn solve(&mut self, b: &mut [f64]) {
+        match self {
+            Self::Sparse { ldl, .. } => ldl.solve(b),
+            Self::Dense {
+                cons,
+                act,
+                delta,
+                chol,
+                rows,
+                cols,
+                ..
+            } => {
+                let n = cols.len();
+                let (b1, b2) = b.split_at_mut(n);
+                rows.fill(0.0);
+                act.iter()
+                    .zip(b2.iter())
+                    .for_each(|(&r, v)| rows[r] = v / *delta);
+                cons.mul_t(rows, cols);
+                b1.iter_mut().zip(cols.iter()).for_each(|(x, c)| *x += c);
+                chol.solve(b1);
+                cons.mul(b1, rows);
+                for (y, &r) in b2.iter_mut().zip(act.iter()) {
+                    *y = (rows[r] - *y) / *delta;
+                }
+            }
+        }
+    }
+
+    /// `res ← res − K0 z`.
+    fn subtract_k0_times(&mut self, z: &[f64], res: &mut [f64]) {
+        match self {
+            Self::Sparse { kreg, k0, .. } => {
+                for j in 0..z.len() {
+                    for t in kreg.colptr()[j]..kreg.colptr()[j + 1] {
+                        let i = kreg.rowind()[t];
+                        let v = k0[t];
+                        res[i] -= v * z[j];
+                        if i != j {
+                            res[j] -= v * z[i];
+                        }
+                    }
+                }
+            }
+            Self::Dense {
+                p,
+                cons,
+                act,
+                rows,
+                cols,
+                ..
+            } => {
+                let n = cols.len();
+                let (x, y) = z.split_at(n);
+                let (r1, r2) = res.split_at_mut(n);
+                p.sym_mul_vec(x, cols);
+                r1.iter_mut().zip(cols.iter()).for_each(|(r, v)| *r -= v);
+                rows.fill(0.0);
+                act.iter().zip(y).for_each(|(&r, &v)| rows[r] = v);
+                cons.mul_t(rows, cols);
+                r1.iter_mut().zip(cols.iter()).for_each(|(r, v)| *r -= v);
+                cons.mul(x, rows);
+                r2.iter_mut()
+                    .zip(act.iter())
+                    .for_each(|(r, &a)| *r -= rows[a]);
+            }
+        }
+    }
+}
+
 /// Solves `min ½xᵀPx + qᵀx` s.t. the active rows at their bounds. `p` is the scaled P (full
 /// dense or upper sparse). The regularized first solve is centred on the ADMM point
 /// (`x0`, `y0`): where the active rows are dependent the multipliers are not unique, and
@@ -118,56 +327,12 @@ pub(crate) fn polish(
     watch: &Watch,
 ) -> Option<Polished> {
     let n = q.len();
-    let rows = rows_of(cons, n);
     let act: Vec<usize> = (0..active.len())
         .filter(|&i| active[i] != Active::Inactive)
         .collect();
-    let na = act.len();
-    let dim = n + na;
-    let p_up = match p {
-        Matrix::Sparse(s) => s.clone(),
-        Matrix::Dense(d) => CscMatrix::from_dense(d).upper_triangle(),
-    };
-    // Upper triangle of K0 = [P, Aᵀ; A, 0] and of the regularized Kδ = K0 + diag(δI, −δI).
-    let mut colptr = vec![0];
-    let mut rowind = Vec::with_capacity(p_up.nnz() + n + na);
-    let mut k0 = Vec::with_capacity(p_up.nnz() + n + na);
-    let mut reg = Vec::with_capacity(p_up.nnz() + n + na);
-    for j in 0..n {
-        let mut has_diag = false;
-        for (i, v) in p_up.col(j) {
-            rowind.push(i);
-            k0.push(v);
-            reg.push(if i == j { v + delta } else { v });
-            has_diag |= i == j;
-        }
-        if !has_diag {
-            rowind.push(j);
-            k0.push(0.0);
-            reg.push(delta);
-        }
-        colptr.push(rowind.len());
-    }
-    for (k, &r) in act.iter().enumerate() {
-        for &(j, v) in &rows[r] {
-            rowind.push(j);
-            k0.push(v);
-            reg.push(v);
-        }
-        rowind.push(n + k);
-        k0.push(0.0);
-        reg.push(-delta);
-        colptr.push(rowind.len());
-    }
-    let kreg = CscMatrix::new("KKT", dim, dim, colptr, rowind, reg).ok()?;
-    let (mut ldl, map) = match order {
-        Some(order) => SparseLdl::analyze_ordered(&kreg, restrict_order(order, n, active)),
-        None => SparseLdl::analyze(&kreg),
-    };
-    for (&slot, &v) in map.iter().zip(kreg.values()) {
-        ldl.values_mut()[slot] = v;
-    }
-    ldl.factor(watch).ok()?;
+    let dim = n + act.len();
+    let order = order.map(|o| restrict_order(o, n, active));
+    let mut kkt = ReducedKkt::factor(p, cons, &act, delta, order, watch)?;
     let mut rhs = vec![0.0; dim];
     for j in 0..n {
         rhs[j] = -q[j];
@@ -186,28 +351,19 @@ pub(crate) fn polish(
     for (k, &r) in act.iter().enumerate() {
         sol[n + k] -= delta * y0[r];
     }
-    ldl.solve(&mut sol);
+    kkt.solve(&mut sol);
     // Iterative refinement against the unregularized system removes the δ bias.
     let mut res = vec![0.0; dim];
     let mut best = f64::INFINITY;
     for _ in 0..refine_iter.max(1) * 4 {
         res.copy_from_slice(&rhs);
-        for j in 0..dim {
-            for t in kreg.colptr()[j]..kreg.colptr()[j + 1] {
-                let i = kreg.rowind()[t];
-                let v = k0[t];
-                res[i] -= v * sol[j];
-                if i != j {
-                    res[j] -= v * sol[i];
-                }
-            }
-        }
+        kkt.subtract_k0_times(&sol, &mut res);
         let norm = res.iter().fold(0.0, |a: f64, v| a.max(v.abs()));
         if !norm.is_finite() || norm >= 0.9 * best || norm == 0.0 {
             break;
         }
         best = norm;
-        ldl.solve(&mut res);
+        kkt.solve(&mut res);
         for (s, d) in sol.iter_mut().zip(&res) {
             *s += d;
         }
@@ -313,7 +469,7 @@ pub(crate) fn polish_repaired(
 mod tests {
     use super::*;
     use crate::matrix::DenseMatrix;
-    use crate::test_util::{close, sparse};
+    use crate::test_util::{close, dense as dense_matrix, sparse};
 
     #[test]
     fn a_given_order_gives_the_same_point_as_amd() {
@@ -370,5 +526,68 @@ mod tests {
         assert!((reference.x[0] + reference.x[1] - 0.5).abs() < 1e-9);
         assert!((reference.x[2] + reference.x[3] - 0.8).abs() < 1e-9);
         assert!((reference.x[3] + 0.25).abs() < 1e-9);
+    }
+
+    #[test]
+    fn dense_data_polish_through_the_normal_form_to_the_sparse_point() {
+        // n = 300 with 150 active rows of 200 and 20 active bounds: past DENSE_MIN_DIM.
+        let (n, m) = (300, 200);
+        let mut seed = 7u64;
+        let mut next = move || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let g: Vec<f64> = (0..n * n).map(|_| next()).collect();
+        let mut pv = vec![0.0; n * n];
+        for i in 0..n {
+            for j in 0..n {
+                pv[i * n + j] = (0..n).map(|k| g[i * n + k] * g[j * n + k]).sum::<f64>();
+            }
+            pv[i * n + i] += 1.0;
+        }
+        let av: Vec<f64> = (0..m * n).map(|_| next()).collect();
+        let q: Vec<f64> = (0..n).map(|_| next()).collect();
+        let box_var: Vec<usize> = (0..20).collect();
+        let rows = m + box_var.len();
+        let mut active = vec![Active::Inactive; rows];
+        (0..150).for_each(|r| active[r] = Active::Upper);
+        (m..rows).for_each(|r| active[r] = Active::Lower);
+        let (l, u) = (vec![-0.1; rows], vec![0.2; rows]);
+        let start = (vec![0.0; n], vec![0.0; rows]);
+        let run = |p: &Matrix, a: Matrix| {
+            let cons = Constraints::new(a, box_var.clone());
+            let (x0, y0) = (&start.0[..], &start.1[..]);
+            polish(
+                p,
+                &q,
+                &cons,
+                &l,
+                &u,
+                &active,
+                (x0, y0),
+                1e-6,
+                3,
+                None,
+                &Watch::untimed(),
+            )
+            .unwrap()
+        };
+        let p_dense = Matrix::Dense(DenseMatrix::new("P", n, n, pv.clone()).unwrap());
+        let a_dense = Matrix::Dense(DenseMatrix::new("A", m, n, av.clone()).unwrap());
+        let p_sparse = match &p_dense {
+            Matrix::Dense(d) => Matrix::Sparse(CscMatrix::from_dense(d).upper_triangle()),
+            Matrix::Sparse(_) => unreachable!(),
+        };
+        let dense = run(&p_dense, a_dense);
+        let sparse_point = run(&p_sparse, sparse(m, n, &av));
+        close(&dense.x, &sparse_point.x, 1e-8);
+        close(&dense.y, &sparse_point.y, 1e-6);
+        let cons = Constraints::new(dense_matrix(m, n, &av), box_var.clone());
+        let mut ax = vec![0.0; rows];
+        cons.mul(&dense.x, &mut ax);
+        (0..150).for_each(|r| assert!((ax[r] - 0.2).abs() < 1e-9));
+        (m..rows).for_each(|r| assert!((ax[r] + 0.1).abs() < 1e-9));
     }
 }
