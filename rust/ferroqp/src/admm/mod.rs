@@ -645,7 +645,12 @@ impl Admm {
             } else {
                 None
             };
-            if !is_check && alarm.is_none() {
+            // At an alarm the iterate is returned as it is: its residuals are three products
+            // with A and P (20 ms at n = 3000), past a short limit.
+            if let Some(a) = alarm {
+                return (Ended::Point(a.into(), false), iter);
+            }
+            if !is_check {
                 continue;
             }
             let res = self.residuals();
@@ -677,9 +682,6 @@ impl Admm {
                 if let Some(cert) = self.dual_infeasibility(s.eps_dual_inf) {
                     return (Ended::Certificate(Status::DualInfeasible, cert), iter);
                 }
-            }
-            if let Some(a) = alarm {
-                return (Ended::Point(a.into(), false), iter);
             }
             if s.polish {
                 self.guess_active();

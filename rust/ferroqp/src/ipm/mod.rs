@@ -490,6 +490,10 @@ impl Ipm {
         let mut progress = Progress::new();
         let mu_start = self.rows.mu();
         loop {
+            // Before grading: at n = 3000 grading a point is 20 ms, longer than a short limit.
+            if let Some(a) = watch.alarm_paced(counts.iterations, CLOSING_ITERATIONS) {
+                return Ended::Point(a.into());
+            }
             self.measure();
             let Some(g) = self.grade() else {
                 return Ended::Point(Stop::Converged);
@@ -508,9 +512,6 @@ impl Ipm {
             }
             if counts.iterations >= max_iter {
                 return Ended::Point(Stop::IterationLimit);
-            }
-            if let Some(a) = watch.alarm_paced(counts.iterations, CLOSING_ITERATIONS) {
-                return Ended::Point(a.into());
             }
             if !progress.record(&g, counts.iterations) && self.rows.mu() <= NEGLIGIBLE_MU * mu_start
             {
