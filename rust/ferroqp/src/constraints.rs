@@ -5,7 +5,7 @@
 use crate::linalg::dense::parallelism;
 use crate::linalg::{DenseCholesky, FactorError};
 use crate::matrix::Matrix;
-use crate::watch::{block_columns, Watch};
+use crate::watch::{block_columns, Watch, COPY_PER_POLL};
 use faer::reborrow::ReborrowMut;
 use faer::{Accum, Mat};
 
@@ -93,30 +93,37 @@ pub(crate) fn factor_normal_form(
         unreachable!("the dense normal form is built only for dense data")
     };
     let (n, m) = (pd.nrows(), ad.nrows());
+    let poll = |watch: &Watch| watch.alarm().map_or(Ok(()), |a| Err(FactorError::Alarm(a)));
+    let copy_rows = (COPY_PER_POLL / n.max(1)).max(1);
     for i in 0..m {
         let w = weights[i].sqrt();
         for (j, &v) in ad.row(i).iter().enumerate() {
             weighted[(i, j)] = w * v;
         }
+        if i % copy_rows == 0 {
+            poll(watch)?;
+        }
     }
     let par = parallelism(n.max(m));
     let mut mat = chol.matrix_mut();
-    // By blocks of columns, polled between them: the whole product at n = 3000, m = 6000
-    // is 5·10¹⁰ flops.
+    // By blocks of columns and of rows, polled between them: the whole product at
+    // n = 3000, m = 6000 is 5·10¹⁰ flops, and eight full columns of it 2·10⁸.
     let block = block_columns(2 * n * m, n);
     for j in (0..n).step_by(block) {
         let cols = block.min(n - j);
+        let rows_per_call = block_columns(2 * m * cols, n - j);
         // Columns j.. of the lower triangle: rows j.. of ĀᵀWĀ.
-        faer::linalg::matmul::matmul(
-            mat.rb_mut().submatrix_mut(j, j, n - j, cols),
-            Accum::Replace,
-            weighted.transpose().subrows(j, n - j),
-            weighted.as_ref().subcols(j, cols),
-            1.0,
-            par,
-        );
-        if let Some(a) = watch.alarm() {
-            return Err(FactorError::Alarm(a));
+        for i in (j..n).step_by(rows_per_call) {
+            let rows = rows_per_call.min(n - i);
+            faer::linalg::matmul::matmul(
+                mat.rb_mut().submatrix_mut(i, j, rows, cols),
+                Accum::Replace,
+                weighted.transpose().subrows(i, rows),
+                weighted.as_ref().subcols(j, cols),
+                1.0,
+                par,
+            );
+            poll(watch)?;
         }
     }
     for i in 0..n {

@@ -15,6 +15,8 @@ pub const INTERRUPT_POLL: Duration = Duration::from_millis(20);
 const BLOCK_FLOPS: usize = 40_000_000;
 /// The fewest columns a blocked computation takes at a time (fewer run far below peak speed).
 const MIN_BLOCK_COLUMNS: usize = 8;
+/// Values a long copy moves between two polls (8 MB: about 1 ms).
+pub(crate) const COPY_PER_POLL: usize = 1 << 20;
 
 static HOOK: OnceLock<fn() -> bool> = OnceLock::new();
 

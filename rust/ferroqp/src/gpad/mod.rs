@@ -771,6 +771,10 @@ impl Gpad {
         let mut certificate = None;
         let max_iter = s.max_iter_or(DEFAULT_MAX_ITER);
         for iter in 1..=max_iter {
+            // Polled before the step, so that the first one is paced on the start's checks.
+            if let Some(a) = watch.alarm_paced(iter - 1, CLOSING_ITERATIONS) {
+                return (Ended::Point(a.into()), iter - 1, message);
+            }
             let beta = (seg as f64 - 1.0) / (seg as f64 + 2.0);
             while !self.step(beta.max(0.0)) && self.lipschitz.is_finite() {
                 // The power-iteration estimate was too low along this step: raise L. The
@@ -813,9 +817,6 @@ impl Gpad {
                 }
                 let w = &mut self.work;
                 w.yc.copy_from_slice(&w.y);
-            }
-            if let Some(a) = watch.alarm_paced(iter, CLOSING_ITERATIONS) {
-                return (Ended::Point(a.into()), iter, message);
             }
         }
         (Ended::Point(Stop::IterationLimit), max_iter, message)

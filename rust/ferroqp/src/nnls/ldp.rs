@@ -22,7 +22,7 @@ use crate::linalg::kernels::{dot, mat_t_vec};
 use crate::linalg::DenseCholesky;
 use crate::matrix::Matrix;
 use crate::problem::{lower_bound, upper_bound};
-use crate::watch::{Alarm, Watch};
+use crate::watch::{Alarm, Watch, COPY_PER_POLL};
 use crate::Problem;
 use faer::{Mat, MatMut, Par};
 
@@ -177,8 +177,17 @@ impl Ldp {
         mt.clear();
         mt.reserve(n * rows);
         match problem.a() {
-            // Row-major A is column-major Aᵀ: one copy, no zeroing first.
-            Matrix::Dense(a) => mt.extend_from_slice(a.data()),
+            // Row-major A is column-major Aᵀ: one copy, no zeroing first, polled (72 MB at
+            // n = m = 3000).
+            Matrix::Dense(a) => {
+                for chunk in a.data().chunks(COPY_PER_POLL) {
+                    mt.extend_from_slice(chunk);
+                    if let Some(alarm) = watch.alarm() {
+                        self.mt = mt;
+                        return Err(alarm);
+                    }
+                }
+            }
             Matrix::Sparse(a) => {
                 mt.resize(n * m, 0.0);
                 for j in 0..n {
@@ -322,16 +331,21 @@ impl Ldp {
         watch: &Watch,
     ) -> Result<(), Alarm> {
         self.tol = tol;
+        // Polled between the passes over n × n and m × n data (each 5–8 ms at n = 3000).
+        let poll = || watch.alarm().map_or(Ok(()), Err);
         self.t.copy_from_slice(c);
         self.chol.solve_l(&mut self.t);
+        poll()?;
         if self.formed {
             self.formed_entries();
             return Ok(());
         }
         self.w.copy_from_slice(&self.t);
         self.chol.solve_lt(&mut self.w);
+        poll()?;
         let m = self.m;
         problem.a_mul(&self.w, &mut self.mtt[..m]);
+        poll()?;
         for (g, &j) in self.mtt[m..].iter_mut().zip(&self.box_var) {
             *g = self.w[j];
         }
