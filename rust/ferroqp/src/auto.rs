@@ -11,8 +11,8 @@
 //!   tolerance: the cost of a change grows with the active set, so on the least-squares
 //!   problem above 3200 changes took 95 s where ADMM needs 2 s (at 1e-6), and `n/2` keeps
 //!   `auto` within about 2× of ADMM there; random dense QPs with about n active constraints
-//!   (1.8–2.6·n changes) spend the budget from n = 200 and then cost 1.1–1.7× the slower of
-//!   NNLS and ADMM alone;
+//!   (1.8–2.6·n changes) spend the budget from n = 200 and then cost 1.2–1.5× the faster of
+//!   NNLS and ADMM alone (3.3× at 1e-9 and n = 200);
 //! - sparse input of any size: IPM. On the Maros–Meszaros problems with n ≤ 300 (45, sparse
 //!   input, 1 s limit, qpbenchmark's rule) IPM solves 39 at 1e-9 where ADMM solves 33, and
 //!   on the problems both solve it is faster (geometric mean ratio to the faster 1.19 against
