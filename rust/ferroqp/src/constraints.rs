@@ -93,7 +93,6 @@ pub(crate) fn factor_normal_form(
         unreachable!("the dense normal form is built only for dense data")
     };
     let (n, m) = (pd.nrows(), ad.nrows());
-    let poll = |watch: &Watch| watch.alarm().map_or(Ok(()), |a| Err(FactorError::Alarm(a)));
     let copy_rows = (COPY_PER_POLL / n.max(1)).max(1);
     for i in 0..m {
         let w = weights[i].sqrt();
@@ -101,7 +100,7 @@ pub(crate) fn factor_normal_form(
             weighted[(i, j)] = w * v;
         }
         if i % copy_rows == 0 {
-            poll(watch)?;
+            watch.check().map_err(FactorError::Alarm)?;
         }
     }
     let par = parallelism(n.max(m));
@@ -123,7 +122,7 @@ pub(crate) fn factor_normal_form(
                 1.0,
                 par,
             );
-            poll(watch)?;
+            watch.check().map_err(FactorError::Alarm)?;
         }
     }
     for i in 0..n {

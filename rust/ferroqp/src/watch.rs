@@ -70,6 +70,11 @@ impl Watch {
         self.alarm_ahead(Duration::ZERO)
     }
 
+    /// [`Watch::alarm`] as a `Result`, for polls inside computations that return early with `?`.
+    pub fn check(&self) -> Result<(), Alarm> {
+        self.alarm().map_or(Ok(()), Err)
+    }
+
     /// [`Watch::alarm`] for a loop of `done` iterations of about equal cost: it also rings
     /// when one more iteration and the closing work, about `closing` iterations (a
     /// termination check and the grading of the point), would end past the deadline, so

@@ -246,9 +246,7 @@ pub(crate) fn solve_lower_blocked(
     for start in (0..cols).step_by(block) {
         let width = block.min(cols - start);
         solve_lower_triangular_in_place(l, b.rb_mut().subcols_mut(start, width), Par::Seq);
-        if let Some(a) = watch.alarm() {
-            return Err(a);
-        }
+        watch.check()?;
     }
     Ok(())
 }

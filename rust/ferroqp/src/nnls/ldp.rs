@@ -332,20 +332,19 @@ impl Ldp {
     ) -> Result<(), Alarm> {
         self.tol = tol;
         // Polled between the passes over n × n and m × n data (each 5–8 ms at n = 3000).
-        let poll = || watch.alarm().map_or(Ok(()), Err);
         self.t.copy_from_slice(c);
         self.chol.solve_l(&mut self.t);
-        poll()?;
+        watch.check()?;
         if self.formed {
             self.formed_entries();
             return Ok(());
         }
         self.w.copy_from_slice(&self.t);
         self.chol.solve_lt(&mut self.w);
-        poll()?;
+        watch.check()?;
         let m = self.m;
         problem.a_mul(&self.w, &mut self.mtt[..m]);
-        poll()?;
+        watch.check()?;
         for (g, &j) in self.mtt[m..].iter_mut().zip(&self.box_var) {
             *g = self.w[j];
         }
