@@ -19,6 +19,14 @@ const PARALLEL_MIN_DIM: usize = 384;
 /// or Ctrl-C stops it; below it one call into faer takes a few milliseconds at most.
 const PANELED_MIN_DIM: usize = 512;
 const PANEL: usize = 128;
+/// A factor of lower bandwidth `b ≥ 1` with `BAND_FACTOR·(b + 1) ≤ n` is applied by banded
+/// loops (`2·n·b` flops) instead of the dense kernels (`n²`): a sparse P densified, such as
+/// IS-MPC's ZMP-difference cost (`b = 1`), then costs O(n) per solve, and NNLS forms its `M`
+/// the same way (0.9 → 0.2 ms at n = 332). The margin keeps the dense kernels, faster per
+/// flop, wherever the band saves less, and with them the rounding the Maros–Meszaros results
+/// at 1e-9 rest on (a factor of 8 took QGROW7, b = 29 at n = 301, to a gap of 7e-9). A
+/// diagonal `L` keeps the dense kernels as well.
+const BAND_FACTOR: usize = 32;
 
 /// Why a factorization did not complete.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -34,6 +42,8 @@ pub struct DenseCholesky {
     n: usize,
     storage: Storage,
     par: Par,
+    /// The factor's lower bandwidth when the solves use banded loops (set by `factor`).
+    band: Option<usize>,
 }
 
 /// Column-major storage of the matrix and its factor.
@@ -64,6 +74,7 @@ impl Clone for DenseCholesky {
             (Storage::Large { l, .. }, Storage::Large { l: l0, .. }) => l.copy_from(l0),
             _ => unreachable!("the storage kind follows the dimension"),
         }
+        copy.band = self.band;
         copy
     }
 }
@@ -94,7 +105,12 @@ impl DenseCholesky {
                 buf: MemBuffer::new(req),
             }
         };
-        Self { n, storage, par }
+        Self {
+            n,
+            storage,
+            par,
+            band: None,
+        }
     }
 
     pub fn dim(&self) -> usize {
@@ -119,16 +135,22 @@ impl DenseCholesky {
     }
 
     /// Column `j` of the storage.
-    fn col(&self, j: usize) -> &[f64] {
+    pub(crate) fn col(&self, j: usize) -> &[f64] {
         match &self.storage {
             Storage::Small { l, .. } => &l[j * self.n..(j + 1) * self.n],
             Storage::Large { l, .. } => l.col_as_slice(j),
         }
     }
 
+    /// `L`'s lower bandwidth after [`Self::factor`] if the solves use banded loops (see
+    /// [`BAND_FACTOR`]).
+    pub fn band(&self) -> Option<usize> {
+        self.band
+    }
+
     /// The lower bandwidth of `L` after [`Self::factor`]: the largest `i − j` with
     /// `L[i, j] ≠ 0`.
-    pub fn lower_bandwidth(&self) -> usize {
+    fn lower_bandwidth(&self) -> usize {
         let n = self.dim();
         (0..n)
             .map(|j| {
@@ -170,6 +192,7 @@ impl DenseCholesky {
     /// matrices by panels, with `watch` polled between them.
     pub fn factor(&mut self, watch: &Watch) -> Result<(), FactorError> {
         let n = self.n;
+        self.band = None;
         let ok = match &mut self.storage {
             Storage::Small { l, inv_diag } => small::cholesky(l, n, n, inv_diag),
             Storage::Large { l, buf } if n < PANELED_MIN_DIM => factor::cholesky_in_place(
@@ -181,15 +204,55 @@ impl DenseCholesky {
             )
             .is_ok(),
             Storage::Large { l, buf } => {
-                return paneled_cholesky(l.as_mut(), buf, self.par, watch);
+                paneled_cholesky(l.as_mut(), buf, self.par, watch)?;
+                true
             }
         };
-        ok.then_some(()).ok_or(FactorError::NotPositiveDefinite)
+        if !ok {
+            return Err(FactorError::NotPositiveDefinite);
+        }
+        let bw = self.lower_bandwidth();
+        self.band = (bw >= 1 && BAND_FACTOR * (bw + 1) <= n).then_some(bw);
+        Ok(())
+    }
+
+    /// `L x = b` in place by columns of the band.
+    pub(crate) fn banded_l(&self, bw: usize, b: &mut [f64]) {
+        let n = self.n;
+        for j in 0..n {
+            let col = self.col(j);
+            let xj = b[j] / col[j];
+            b[j] = xj;
+            let end = n.min(j + bw + 1);
+            for (bi, &lij) in b[j + 1..end].iter_mut().zip(&col[j + 1..end]) {
+                *bi -= lij * xj;
+            }
+        }
+    }
+
+    /// `Lᵀ x = b` in place, each unknown from its column of the band.
+    pub(crate) fn banded_lt(&self, bw: usize, b: &mut [f64]) {
+        let n = self.n;
+        for j in (0..n).rev() {
+            let col = self.col(j);
+            let end = n.min(j + bw + 1);
+            let below: f64 = b[j + 1..end]
+                .iter()
+                .zip(&col[j + 1..end])
+                .map(|(x, l)| x * l)
+                .sum();
+            b[j] = (b[j] - below) / col[j];
+        }
     }
 
     /// Solves `L Lᵀ x = b` in place.
     pub fn solve(&mut self, b: &mut [f64]) {
         let n = self.n;
+        if let Some(bw) = self.band {
+            self.banded_l(bw, b);
+            self.banded_lt(bw, b);
+            return;
+        }
         match &mut self.storage {
             Storage::Small { l, inv_diag } => {
                 small::solve_l(l, n, n, inv_diag, b);
@@ -206,6 +269,9 @@ impl DenseCholesky {
     /// Solves `Lᵀ x = b` in place (used to apply `L⁻ᵀ`).
     pub fn solve_lt(&mut self, b: &mut [f64]) {
         let n = self.n;
+        if let Some(bw) = self.band {
+            return self.banded_lt(bw, b);
+        }
         match &self.storage {
             Storage::Small { l, inv_diag } => small::solve_lt(l, n, n, inv_diag, b),
             Storage::Large { l, .. } => {
@@ -221,6 +287,9 @@ impl DenseCholesky {
     /// Solves `L x = b` in place (used to apply `L⁻¹`).
     pub fn solve_l(&mut self, b: &mut [f64]) {
         let n = self.n;
+        if let Some(bw) = self.band {
+            return self.banded_l(bw, b);
+        }
         match &self.storage {
             Storage::Small { l, inv_diag } => small::solve_l(l, n, n, inv_diag, b),
             Storage::Large { l, .. } => {
@@ -310,6 +379,40 @@ fn paneled_cholesky(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A tridiagonal matrix takes the banded solves; they agree with the known solution as
+    /// the dense kernels do, for small and large storage.
+    #[test]
+    fn banded_factors_solve_as_dense_ones() {
+        for n in [20, 300] {
+            let mut c = DenseCholesky::new(n);
+            for i in 0..n {
+                c.matrix_mut()[(i, i)] = 4.0 + i as f64 / n as f64;
+                if i + 1 < n {
+                    c.matrix_mut()[(i + 1, i)] = -1.5;
+                }
+            }
+            c.factor(&Watch::untimed()).unwrap();
+            assert_eq!(c.band, (n >= 64).then_some(1));
+            let x: Vec<f64> = (0..n).map(|i| (i as f64 * 0.7).sin()).collect();
+            let mut b: Vec<f64> = (0..n)
+                .map(|i| {
+                    let d = 4.0 + i as f64 / n as f64;
+                    let lo = if i > 0 { -1.5 * x[i - 1] } else { 0.0 };
+                    let hi = if i + 1 < n { -1.5 * x[i + 1] } else { 0.0 };
+                    d * x[i] + lo + hi
+                })
+                .collect();
+            let mut halves = b.clone();
+            c.solve(&mut b);
+            c.solve_l(&mut halves);
+            c.solve_lt(&mut halves);
+            for i in 0..n {
+                assert!((b[i] - x[i]).abs() < 1e-12, "n = {n}, {i}");
+                assert!((halves[i] - x[i]).abs() < 1e-12, "n = {n}, {i}");
+            }
+        }
+    }
 
     #[test]
     fn factors_and_solves() {

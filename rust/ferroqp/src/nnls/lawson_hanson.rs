@@ -10,7 +10,7 @@
 
 use super::gram::GramFactor;
 use super::ldp::{sign, Ldp};
-use crate::linalg::kernels::{dot, mat_t_vec};
+use crate::linalg::kernels::dot;
 use crate::watch::{Alarm, Watch};
 
 /// Relative decrease of the NNLS objective that counts as progress.
@@ -51,6 +51,8 @@ pub(super) struct ActiveSet {
     pub(super) r_last: f64,
     /// `M_r · r_top` per row.
     mr: Vec<f64>,
+    /// Work vector of the products with M (length n).
+    work: Vec<f64>,
     /// Active-set changes (additions and removals) so far.
     pub(super) changes: usize,
 }
@@ -70,6 +72,7 @@ impl ActiveSet {
             r_top: vec![0.0; n],
             r_last: 1.0,
             mr: vec![0.0; rows],
+            work: vec![0.0; n],
             changes: 0,
         }
     }
@@ -85,7 +88,10 @@ impl ActiveSet {
         self.gram.clear();
     }
 
-    fn push(&mut self, ldp: &Ldp, k: usize) -> bool {
+    /// Adds candidate `k` to the passive set (forming its column if lazy); false if it
+    /// depends numerically on the passive columns.
+    fn push(&mut self, ldp: &mut Ldp, k: usize) -> bool {
+        ldp.ensure(k / 2);
         let len = self.set.len();
         for (c, &j) in self.col[..len].iter_mut().zip(&self.set) {
             *c = ldp.gram(j, k);
@@ -154,7 +160,7 @@ impl ActiveSet {
     /// point feasible: the least-squares coefficients, with the non-positive ones dropped
     /// until none is left. Counts the changes relative to the previous passive set size.
     /// `M` must be formed if `start` holds an allowed candidate.
-    pub(super) fn load(&mut self, ldp: &Ldp, start: &[usize]) {
+    pub(super) fn load(&mut self, ldp: &mut Ldp, start: &[usize]) {
         self.clear();
         if start.iter().any(|&k| ldp.allowed[k]) {
             debug_assert!(ldp.formed);
@@ -173,7 +179,7 @@ impl ActiveSet {
     /// two rank-1 modifications of the factor, O(len²) instead of a rebuild. A downdate
     /// that fails, or a passive set that is no longer the current one, falls back to
     /// [`Self::load`].
-    pub(super) fn shift(&mut self, ldp: &Ldp, start: &[usize]) {
+    pub(super) fn shift(&mut self, ldp: &mut Ldp, start: &[usize]) {
         let len = self.set.len();
         if self.set[..] != *start || len == 0 || self.set.iter().any(|&k| !ldp.allowed[k]) {
             self.load(ldp, start);
@@ -229,7 +235,7 @@ impl ActiveSet {
     /// lowest so far: a failed exchange raises the objective, and measured against the old
     /// low every later step looked like no progress, so the run gave up with rows violated
     /// by 1e3 (QBRANDY, QCAPRI) and ε was raised for nothing.
-    pub(super) fn run(&mut self, ldp: &Ldp, max_changes: usize, watch: &Watch) -> Outcome {
+    pub(super) fn run(&mut self, ldp: &mut Ldp, max_changes: usize, watch: &Watch) -> Outcome {
         self.blocked.fill(false);
         if ldp.formed {
             self.gram.reserve();
@@ -247,7 +253,7 @@ impl ActiveSet {
             if self.set.is_empty() {
                 self.mr.fill(0.0); // r_top = 0
             } else {
-                mat_t_vec(&ldp.mt, ldp.n, ldp.rows(), &self.r_top, &mut self.mr);
+                ldp.m_times(&self.r_top, &mut self.mr, &mut self.work);
             }
             let mut best = None;
             let mut best_w = 0.0;
@@ -318,7 +324,7 @@ impl ActiveSet {
     /// leaves the residual unchanged to first order) until the coefficient with the smallest
     /// ratio `y_j/α_j`, `α_j > 0`, reaches zero, and swap it for `k`. Returns false if no
     /// coefficient limits the move (then `w_k > 0` is rounding).
-    fn exchange(&mut self, ldp: &Ldp, k: usize) -> bool {
+    fn exchange(&mut self, ldp: &mut Ldp, k: usize) -> bool {
         let len = self.set.len();
         self.gram.solve_upper(&mut self.col[..len]);
         // Ratios on coefficients at rounding level would pick a column the entering one

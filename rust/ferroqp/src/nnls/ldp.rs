@@ -16,11 +16,19 @@
 //! flops against one product with `G`). Otherwise every column is formed at once, by the
 //! same blocked triangular solves as an up-front setup, so the numbers do not depend on
 //! when that happens; the columns are kept for later solves.
+//!
+//! With a banded factor and a sparse A the columns are *lazy*: only the row norms are
+//! computed for every row, as `ν_r² = G_r Q⁻¹ G_rᵀ` from the entries of `Q⁻¹` on each
+//! row's pattern (computed once per factor), the products with `M` go through
+//! `G (L⁻ᵀ v)` ([`Ldp::m_times`]), and a column is formed when its candidate enters the
+//! passive set ([`Ldp::ensure`]). A new A then costs the norms
+//! and the few passive columns instead of all of `M` (IS-MPC with footstep variables, whose
+//! constraint values change every tick: n = 332, 334 rows, three of them passive).
 
 use crate::linalg::dense::solve_lower_blocked;
 use crate::linalg::kernels::{dot, mat_t_vec};
 use crate::linalg::DenseCholesky;
-use crate::matrix::Matrix;
+use crate::matrix::{CscMatrix, Matrix};
 use crate::problem::{lower_bound, upper_bound};
 use crate::watch::{Alarm, Watch, COPY_PER_POLL};
 use crate::Problem;
@@ -34,16 +42,154 @@ use faer::{Mat, MatMut, Par};
 const INVERT_MIN_N: usize = 128;
 const INVERT_MAX_N: usize = 1024;
 
-/// `M` is formed by banded solves when `L`'s lower bandwidth `b` is at least 1 and
-/// `BAND_FACTOR·(b + 1) ≤ n`: IS-MPC's ZMP-difference cost has `b = 1` (form 0.9 → 0.2 ms
-/// at n = 332). The margin keeps the dense blocked solve, faster per flop, wherever the band
-/// saves less, and with it the rounding the Maros–Meszaros results at 1e-9 rest on (a
-/// factor of 8 took QGROW7, b = 29 at n = 301, to a gap of 7e-9). A diagonal `L` keeps the
-/// dense solve as well.
-const BAND_FACTOR: usize = 32;
-
 /// Floor of the entering thresholds, relative to the normalized data.
 const WEIGHT_ROUNDING: f64 = 1e-13;
+/// A's rows (column indices and values, in column order), for lazy columns: the pattern is
+/// fixed at setup, the values copied at each new A.
+#[derive(Clone)]
+pub(super) struct SparseRows {
+    ptr: Vec<usize>,
+    col: Vec<usize>,
+    /// Position of each entry among A's stored values.
+    pos: Vec<usize>,
+    val: Vec<f64>,
+    /// The row norms' quadratic forms: for each row (from `pair_off[r]`), the nonzero
+    /// `Q⁻¹[c_a, c_b]`, `a ≤ b`, of its pattern `c`, as positions `(a, b)` in the row and
+    /// the entry doubled off the diagonal; and `Q⁻¹[j, j]` for each box variable.
+    pairs: Vec<(u32, u32, f64)>,
+    pair_off: Vec<usize>,
+    qbox: Vec<f64>,
+    /// Per row: its values changed since its norm and column were computed (a new A often
+    /// changes a few rows: IS-MPC's stability rows, each as long as the horizon, never).
+    changed: Vec<bool>,
+}
+
+impl SparseRows {
+    /// A's rows and their quadratic forms; `None` if those would take more than `M`
+    /// itself (rows of many entries), whose columns are then formed as usual.
+    fn new(a: &CscMatrix, chol: &DenseCholesky, box_var: &[usize]) -> Option<Self> {
+        let (m, nnz) = (a.nrows(), a.nnz());
+        let mut ptr = vec![0; m + 1];
+        for &r in a.rowind() {
+            ptr[r + 1] += 1;
+        }
+        let forms: usize = ptr.iter().map(|&s| s * s).sum();
+        if forms > a.ncols() * (m + box_var.len()) {
+            return None;
+        }
+        for r in 0..m {
+            ptr[r + 1] += ptr[r];
+        }
+        let mut next = ptr.clone();
+        let (mut col, mut pos) = (vec![0; nnz], vec![0; nnz]);
+        for j in 0..a.ncols() {
+            for p in a.colptr()[j]..a.colptr()[j + 1] {
+                let r = a.rowind()[p];
+                col[next[r]] = j;
+                pos[next[r]] = p;
+                next[r] += 1;
+            }
+        }
+        let mut rows = Self {
+            ptr,
+            col,
+            pos,
+            val: vec![0.0; nnz],
+            pairs: Vec::new(),
+            pair_off: Vec::new(),
+            qbox: vec![0.0; box_var.len()],
+            changed: vec![true; m],
+        };
+        rows.load(a);
+        rows.inverse_entries(a, chol, box_var);
+        Some(rows)
+    }
+
+    /// The entries of `Q⁻¹` the row norms need, a column `Q⁻¹e_p` at a time (two banded
+    /// solves) for every column `p` that some row or box holds: into dense `s_r × s_r`
+    /// blocks first, then kept where nonzero (a block-diagonal Q leaves a few per row).
+    fn inverse_entries(&mut self, a: &CscMatrix, chol: &DenseCholesky, box_var: &[usize]) {
+        let (n, m) = (a.ncols(), a.nrows());
+        let bw = chol.band().expect("lazy columns have a banded factor");
+        let mut off = Vec::with_capacity(m + 1);
+        off.push(0);
+        for r in 0..m {
+            let s = self.ptr[r + 1] - self.ptr[r];
+            off.push(off[r] + s * s);
+        }
+        let mut blocks = vec![0.0; off[m]];
+        let mut boxes = vec![usize::MAX; n];
+        for (k, &j) in box_var.iter().enumerate() {
+            boxes[j] = k;
+        }
+        let mut y = vec![0.0; n];
+        for p in 0..n {
+            let entries = a.colptr()[p]..a.colptr()[p + 1];
+            if entries.is_empty() && boxes[p] == usize::MAX {
+                continue;
+            }
+            y.fill(0.0);
+            y[p] = 1.0;
+            chol.banded_l(bw, &mut y);
+            chol.banded_lt(bw, &mut y);
+            if boxes[p] != usize::MAX {
+                self.qbox[boxes[p]] = y[p];
+            }
+            for &r in &a.rowind()[entries] {
+                let span = self.ptr[r]..self.ptr[r + 1];
+                let s = span.len();
+                let at = self.col[span.clone()].partition_point(|&c| c < p);
+                let block = off[r] + at * s;
+                for (q, &c) in blocks[block..block + s].iter_mut().zip(&self.col[span]) {
+                    *q = y[c];
+                }
+            }
+        }
+        self.pair_off = Vec::with_capacity(m + 1);
+        self.pair_off.push(0);
+        for r in 0..m {
+            let s = self.ptr[r + 1] - self.ptr[r];
+            for ia in 0..s {
+                for ib in ia..s {
+                    let q = blocks[off[r] + ia * s + ib];
+                    if q != 0.0 {
+                        let weight = if ia == ib { 1.0 } else { 2.0 };
+                        self.pairs.push((ia as u32, ib as u32, weight * q));
+                    }
+                }
+            }
+            self.pair_off.push(self.pairs.len());
+        }
+    }
+
+    /// `‖L⁻¹G_rᵀ‖` for row `r` of A.
+    fn norm(&self, r: usize) -> f64 {
+        let (_, val) = self.row(r);
+        let sq: f64 = self.pairs[self.pair_off[r]..self.pair_off[r + 1]]
+            .iter()
+            .map(|&(a, b, q)| q * val[a as usize] * val[b as usize])
+            .sum();
+        sq.max(0.0).sqrt()
+    }
+
+    /// Copies A's values, marking the rows whose values changed.
+    fn load(&mut self, a: &CscMatrix) {
+        for r in 0..self.ptr.len() - 1 {
+            for k in self.ptr[r]..self.ptr[r + 1] {
+                let v = a.values()[self.pos[k]];
+                if self.val[k] != v {
+                    self.val[k] = v;
+                    self.changed[r] = true;
+                }
+            }
+        }
+    }
+
+    fn row(&self, r: usize) -> (&[usize], &[f64]) {
+        let span = self.ptr[r]..self.ptr[r + 1];
+        (&self.col[span.clone()], &self.val[span])
+    }
+}
 
 #[derive(Clone)]
 pub(super) struct Ldp {
@@ -51,10 +197,17 @@ pub(super) struct Ldp {
     pub(super) m: usize,
     pub(super) box_var: Vec<usize>,
     pub(super) chol: DenseCholesky,
-    /// `L`'s lower bandwidth when `M` is formed by banded solves (see [`BAND_FACTOR`]).
+    /// `L`'s lower bandwidth when `M` is formed by banded solves (the factor's choice,
+    /// [`DenseCholesky::band`]).
     band: Option<usize>,
-    /// Columns `M_rᵀ/ν_r`, column-major `n × rows`, once [`Ldp::formed`]; empty before.
+    /// Columns `M_rᵀ/ν_r`, column-major `n × rows`, once [`Ldp::formed`] (with lazy
+    /// columns, those marked `ready`); empty before.
     pub(super) mt: Vec<f64>,
+    /// A's rows when the columns are lazy (banded factor, sparse A; see the module docs).
+    pub(super) lazy: Option<SparseRows>,
+    /// Per row, with lazy columns: whether its column of `mt` is formed.
+    ready: Vec<bool>,
+
     /// Whether `mt` holds `M` (see the module docs).
     pub(super) formed: bool,
     /// Per row: `G_r ≠ 0`.
@@ -83,7 +236,8 @@ pub(super) struct Ldp {
     pub(super) t: Vec<f64>,
     /// `M_r t / ν_r` per row (work vector of `set_linear`).
     mtt: Vec<f64>,
-    /// `L⁻ᵀt = Q⁻¹c` from `set_linear` while `M` is not formed (then `−w` is the point).
+    /// `L⁻ᵀt = Q⁻¹c` from `set_linear` while `M` is not formed (then `−w` is the point);
+    /// once it is, the work vector of [`Ldp::m_times`].
     w: Vec<f64>,
     /// The entering tolerance of the last `set_linear`.
     tol: f64,
@@ -125,8 +279,11 @@ impl Ldp {
         let rows = m + box_var.len();
         let mut nonzero = vec![true; rows];
         mark_nonzero(problem, &mut nonzero[..m]);
-        let bw = chol.lower_bandwidth();
-        let band = (bw >= 1 && BAND_FACTOR * (bw + 1) <= n).then_some(bw);
+        let band = chol.band();
+        let lazy = match (band, problem.a()) {
+            (Some(_), Matrix::Sparse(a)) => SparseRows::new(a, &chol, &box_var),
+            _ => None,
+        };
         let mut ldp = Self {
             n,
             m,
@@ -134,6 +291,8 @@ impl Ldp {
             chol,
             band,
             mt: Vec::new(),
+            lazy,
+            ready: vec![false; rows],
             formed: false,
             nonzero,
             nu: vec![0.0; rows],
@@ -158,8 +317,13 @@ impl Ldp {
     /// the old one; the factor of `P + εI` stays.
     pub(super) fn set_matrix(&mut self, problem: &Problem) {
         mark_nonzero(problem, &mut self.nonzero[..self.m]);
+        if let (Some(rows), Matrix::Sparse(a)) = (&mut self.lazy, problem.a()) {
+            rows.load(a);
+        }
         self.formed = false;
-        self.nu.fill(0.0);
+        if self.lazy.is_none() {
+            self.nu.fill(0.0);
+        }
         self.delta = 1.0;
         self.set_bounds_only(problem);
     }
@@ -170,6 +334,10 @@ impl Ldp {
     /// `watch` polled between them; an alarm leaves `M` unformed.
     pub(super) fn form(&mut self, problem: &Problem, watch: &Watch) -> Result<(), Alarm> {
         if self.formed {
+            return Ok(());
+        }
+        if self.lazy.is_some() {
+            self.form_lazily();
             return Ok(());
         }
         let (n, m, rows) = (self.n, self.m, self.rows());
@@ -223,6 +391,94 @@ impl Ldp {
         Ok(())
     }
 
+    /// [`Ldp::form`] with lazy columns: the norms of the rows that changed (every row the
+    /// first time), whose columns are formed again when needed.
+    fn form_lazily(&mut self) {
+        let (n, m, rows) = (self.n, self.m, self.rows());
+        if self.mt.len() != n * rows {
+            self.mt = vec![0.0; n * rows];
+            self.ready.fill(false);
+            let lazy = self.lazy.as_ref().expect("called with lazy columns");
+            for (k, nu) in self.nu[m..].iter_mut().enumerate() {
+                let norm = lazy.qbox[k].max(0.0).sqrt();
+                *nu = if norm > f64::MIN_POSITIVE { norm } else { 0.0 };
+            }
+        }
+        let lazy = self.lazy.as_mut().expect("called with lazy columns");
+        for r in 0..m {
+            if !lazy.changed[r] {
+                continue;
+            }
+            let norm = lazy.norm(r);
+            self.nu[r] = if norm > f64::MIN_POSITIVE { norm } else { 0.0 };
+            self.ready[r] = false;
+            lazy.changed[r] = false;
+        }
+        self.formed = true;
+        self.normalize_bounds();
+        self.formed_entries();
+    }
+
+    /// `x ← L⁻¹ G_rᵀ` for `x` zero on entry, by a banded solve that jumps over the stretches
+    /// where the solution is zero; returns the range it wrote. The arithmetic of each entry
+    /// is that of the formed columns' solve ([`DenseCholesky::solve_l_banded`]).
+    fn solve_row(&self, r: usize, x: &mut [f64]) -> (usize, usize) {
+        let bw = self.band.expect("lazy columns have a banded factor");
+        let unit = [1.0];
+        let (idx, val): (&[usize], &[f64]) = match &self.lazy {
+            Some(rows) if r < self.m => rows.row(r),
+            _ => (std::slice::from_ref(&self.box_var[r - self.m]), &unit),
+        };
+        let n = self.n;
+        let Some(&first) = idx.first() else {
+            return (0, 0);
+        };
+        let (mut next, mut reach, mut j) = (0, first, first);
+        while j < n {
+            while next < idx.len() && idx[next] == j {
+                x[j] += val[next];
+                next += 1;
+            }
+            let col = self.chol.col(j);
+            let xj = x[j] * (1.0 / col[j]);
+            x[j] = xj;
+            if xj != 0.0 {
+                let end = n.min(j + bw + 1);
+                for (xi, &lij) in x[j + 1..end].iter_mut().zip(&col[j + 1..end]) {
+                    *xi -= lij * xj;
+                }
+                reach = reach.max(end);
+            }
+            j = if j + 1 < reach {
+                j + 1
+            } else if next < idx.len() {
+                // Nothing carries past `reach`: the solution is zero up to the next entry.
+                idx[next].max(j + 1)
+            } else {
+                break;
+            };
+        }
+        (first, reach.max(first + 1))
+    }
+
+    /// Forms row `r`'s column of `mt` if the columns are lazy and it is not formed yet.
+    pub(super) fn ensure(&mut self, r: usize) {
+        if self.lazy.is_none() || self.ready[r] {
+            return;
+        }
+        let n = self.n;
+        let mut col = std::mem::take(&mut self.mt);
+        let column = &mut col[r * n..(r + 1) * n];
+        column.fill(0.0);
+        let (start, end) = self.solve_row(r, column);
+        if self.nu[r] > 0.0 {
+            let inv = 1.0 / self.nu[r];
+            column[start..end].iter_mut().for_each(|v| *v *= inv);
+        }
+        self.mt = col;
+        self.ready[r] = true;
+    }
+
     /// `mt ← L⁻¹ mt` (column-major `n × rows`: the rows of A, then the boxes' unit vectors).
     fn solve_columns(&self, mt: &mut [f64], watch: &Watch) -> Result<(), Alarm> {
         let (n, m) = (self.n, self.m);
@@ -263,6 +519,10 @@ impl Ldp {
     /// Normalized column `M_r/ν_r`.
     #[inline]
     pub(super) fn col(&self, r: usize) -> &[f64] {
+        debug_assert!(
+            self.lazy.is_none() || self.ready[r],
+            "column {r} used before ensure"
+        );
         &self.mt[r * self.n..(r + 1) * self.n]
     }
 
@@ -367,12 +627,38 @@ impl Ldp {
         Ok(())
     }
 
+    /// `out_r = M_r v / ν_r` for every row: the columns of `mt` times `v`. With lazy
+    /// columns as `G (L⁻ᵀ v) / ν` — a banded solve and a product with A, `O(n·b + nnz)`
+    /// against the `O(n·rows)` of the formed columns (at n = 320, IS-MPC's rows: 3 against
+    /// 20 µs); `work` (length n) holds `L⁻ᵀ v`.
+    pub(super) fn m_times(&self, v: &[f64], out: &mut [f64], work: &mut [f64]) {
+        let (Some(rows), Some(bw)) = (&self.lazy, self.band) else {
+            return mat_t_vec(&self.mt, self.n, self.rows(), v, out);
+        };
+        work.copy_from_slice(v);
+        self.chol.banded_lt(bw, work);
+        for (r, o) in out[..self.m].iter_mut().enumerate() {
+            let (idx, val) = rows.row(r);
+            *o = idx.iter().zip(val).map(|(&j, a)| a * work[j]).sum();
+        }
+        for (o, &j) in out[self.m..].iter_mut().zip(&self.box_var) {
+            *o = work[j];
+        }
+        for (o, &nu) in out.iter_mut().zip(&self.nu) {
+            // A zero row's column is zero (its ν is 0).
+            *o = if nu > 0.0 { *o / nu } else { 0.0 };
+        }
+    }
+
     /// `d`, δ and the thresholds from `t` and the formed `M`.
     fn formed_entries(&mut self) {
         let tol = self.tol;
         let mut worst = 0.0f64;
         let mut largest = 0.0f64;
-        mat_t_vec(&self.mt, self.n, self.rows(), &self.t, &mut self.mtt);
+        let mut mtt = std::mem::take(&mut self.mtt);
+        let mut work = std::mem::take(&mut self.w);
+        self.m_times(&self.t, &mut mtt, &mut work);
+        (self.mtt, self.w) = (mtt, work);
         for r in 0..self.rows() {
             let mt = self.mtt[r];
             for k in [2 * r, 2 * r + 1] {

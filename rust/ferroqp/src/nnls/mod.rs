@@ -487,12 +487,12 @@ impl Nnls {
         if let Err(a) = formed {
             return Subproblem::Halted(a);
         }
-        self.active.shift(&self.ldp, &self.start);
+        self.active.shift(&mut self.ldp, &self.start);
         // With an automatic ε, a subproblem gets a stall budget before ε is raised.
         let can_raise = s.nnls.prox_eps == 0.0 && *raises < MAX_EPS_RAISES;
         let stall = self.active.changes + STALL_FACTOR * (n + self.ldp.rows());
         let sub_budget = if can_raise { budget.min(stall) } else { budget };
-        let outcome = self.active.run(&self.ldp, sub_budget, watch);
+        let outcome = self.active.run(&mut self.ldp, sub_budget, watch);
         let stalled = outcome == Outcome::IterationLimit && sub_budget < budget;
         self.start.clear();
         self.start.extend_from_slice(&self.active.set);

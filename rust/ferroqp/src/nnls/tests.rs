@@ -336,3 +336,68 @@ fn m_is_formed_only_when_a_row_is_violated() {
     close(&sol.x, &[3.0, 0.0, 0.0], 1e-14);
     assert!(sol.y.iter().all(|&v| v == 0.0));
 }
+
+/// A banded P (a ZMP-difference chain) with sparse A takes the lazy columns; dense A forms
+/// every column. Both give the same answers, before and after new values of A in every row
+/// and then in half of them (the others keep their norms and columns), with box rows among
+/// the candidates.
+#[test]
+fn lazy_columns_agree_with_formed_ones() {
+    let (n, m) = (96, 60);
+    let mut p = vec![0.0; n * n];
+    for i in 0..n {
+        p[i * n + i] = if i + 1 < n { 2.0 } else { 1.0 } + 0.05;
+        if i + 1 < n {
+            p[i * n + i + 1] = -1.0;
+            p[(i + 1) * n + i] = -1.0;
+        }
+    }
+    let q: Vec<f64> = (0..n).map(|i| ((i * 7) % 11) as f64 - 5.0).collect();
+    let a_of = |shift: f64, rows: usize| -> Vec<f64> {
+        let mut a = vec![0.0; m * n];
+        for r in 0..m {
+            let j = (r * 13) % n;
+            let s = if r < rows { shift } else { 0.3 };
+            a[r * n + j] = 1.0 + s;
+            a[r * n + (j + 5) % n] = -0.5 + s * (r as f64 / m as f64);
+        }
+        a
+    };
+    let (lo, hi) = (vec![-1.0; m], vec![1.0; m]);
+    let ub: Vec<f64> = (0..n)
+        .map(|j| if j % 9 == 0 { 0.5 } else { f64::INFINITY })
+        .collect();
+    let solve = |mk: fn(usize, usize, &[f64]) -> Matrix| {
+        let pr = Problem::new(mk(n, n, &p), Triangle::Full, q.clone())
+            .unwrap()
+            .with_constraints(mk(m, n, &a_of(0.0, m)), Some(lo.clone()), Some(hi.clone()))
+            .unwrap()
+            .with_bounds(None, Some(ub.clone()))
+            .unwrap();
+        let mut s = Nnls::new(pr, tight()).unwrap();
+        assert_eq!(
+            s.ldp.lazy.is_some(),
+            matches!(mk(1, 1, &[1.0]), Matrix::Sparse(_))
+        );
+        let first = s.solve();
+        s.update_a(mk(m, n, &a_of(0.3, m))).unwrap();
+        let second = s.solve();
+        s.update_a(mk(m, n, &a_of(-0.2, m / 2))).unwrap();
+        (first, second, s.solve())
+    };
+    let (lazy, formed) = (solve(sparse), solve(dense));
+    for (a, b) in [
+        (&lazy.0, &formed.0),
+        (&lazy.1, &formed.1),
+        (&lazy.2, &formed.2),
+    ] {
+        assert_eq!(a.status, Status::Solved);
+        assert_eq!(b.status, Status::Solved);
+        assert!(
+            a.y.iter().filter(|&&v| v != 0.0).count() >= 3,
+            "rows must be active"
+        );
+        close(&a.x, &b.x, 1e-9);
+        close(&a.y, &b.y, 1e-9);
+    }
+}
