@@ -108,7 +108,7 @@ def test_footstep_pattern_rejects_a_retimed_plan() -> None:
     mpc.solve(0.0, np.zeros((2, 3)))
     # Steps three times as fast bring footsteps into rows that were built without them.
     plan.starts[2:] = plan.starts[1] + (plan.starts[2:] - plan.starts[1]) / 3
-    with pytest.raises(RuntimeError, match="timing changed"):
+    with pytest.raises(ValueError, match="plan.*timing changed"):
         for k in range(1, 300):
             mpc.solve(k * DT, np.zeros((2, 3)))
 

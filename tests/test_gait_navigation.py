@@ -200,9 +200,8 @@ def test_goal_rows_give_the_lip_com_wherever_the_stability_constraint_holds(tail
     plan = plan_from_velocity(0.2, 0.0, 0.0, 10.0)
     mpc = ISMPC(plan, eta_of(H), tail=tail, auto_footsteps=True, goal_weight=1.0)
     x0 = np.array([0.01, 0.05, -0.005])
-    times = mpc._times(0.0)
-    b = mpc._stability_rhs(np.array([x0, x0]), times)[0]
-    s = mpc._stab_row
+    b = mpc.stability_rhs(0.0, np.array([x0, x0]))[0]
+    s = mpc.stability_row
     z = 0.01 * rng.standard_normal(mpc.C)
     z += s * (b - s @ z) / (s @ s)  # onto the stability constraint
     x, prev, com = x0.copy(), x0[2], []
@@ -211,10 +210,11 @@ def test_goal_rows_give_the_lip_com_wherever_the_stability_constraint_holds(tail
         prev = zi
         com.append(x[0])
     samples = np.round(mpc.goal_times / mpc.delta).astype(int) - 1
-    rows = mpc._goal_state @ x0 - mpc._goal_lambda * b + mpc._goal_coef @ z
+    coef, state, lam = mpc.goal_rows()
+    rows = state @ x0 - lam * b + coef @ z
     np.testing.assert_allclose(rows, np.array(com)[samples], atol=1e-12)
     # The stable form is well scaled where the forward one grows as e^{ηt}.
-    assert np.abs(mpc._goal_coef).max() < 1.0
+    assert np.abs(coef).max() < 1.0
 
 
 def test_half_planes_keep_the_free_footsteps_out():

@@ -241,6 +241,91 @@ def dare(
 ) -> FloatArray:
     """Stabilizing solution of the discrete algebraic Riccati equation (with cross term s)."""
 
+class CoreIsMpc:
+    """IS-MPC's per-tick core (see ``ferroqp.gait.ISMPC``): the QP's structure and solver,
+    and one call per tick that writes the QP's data in place, solves it and writes the
+    decided footsteps into ``poses``."""
+
+    def __init__(
+        self,
+        poses: FloatArray,
+        starts: FloatArray,
+        ss_fraction: float,
+        left: list[bool],
+        eta: float,
+        delta: float,
+        horizon: int,
+        preview: int,
+        tail: str,
+        auto_footsteps: bool,
+        beta: float,
+        foot: tuple[float, float, float],
+        margin: tuple[float, float],
+        limits: tuple[tuple[float, float], tuple[float, float]],
+        zmp_weight: float,
+        stability_slack: float | None,
+        goal_weight: float,
+        goal_samples: int,
+        half_planes: int,
+        method: str,
+        settings: dict[str, Any] | None = None,
+    ) -> None: ...
+    @property
+    def layout(self) -> tuple[int, int, int, int, int, int, int, int, int, int]:
+        """``(C, M, K, H, n, rows, stab, kin, goal, obst)``."""
+    @property
+    def stab_row(self) -> FloatArray: ...
+    @property
+    def method(self) -> str: ...
+    def goal_rows(self) -> tuple[FloatArray, FloatArray, FloatArray, npt.NDArray[np.uint64]]: ...
+    def qp(
+        self,
+    ) -> tuple[
+        tuple[npt.NDArray[np.uint64], npt.NDArray[np.uint64], FloatArray],
+        tuple[npt.NDArray[np.uint64], npt.NDArray[np.uint64], FloatArray],
+        FloatArray,
+        FloatArray,
+        FloatArray,
+    ]: ...
+    def landed(self, t: float, poses: FloatArray, starts: FloatArray) -> int: ...
+    def stability_rhs(
+        self, t: float, state: FloatArray, poses: FloatArray, starts: FloatArray
+    ) -> tuple[float, float]: ...
+    def tick(
+        self,
+        t: float,
+        state: FloatArray,
+        poses: FloatArray,
+        starts: FloatArray,
+        candidates: FloatArray,
+        offset: FloatArray | None = None,
+        goal: FloatArray | None = None,
+        half_planes: FloatArray | None = None,
+        disturbance: FloatArray | None = None,
+    ) -> tuple[
+        FloatArray, FloatArray, FloatArray, FloatArray, float, float, str, FloatArray, int
+    ]: ...
+    def reachable_fraction(
+        self,
+        t: float,
+        base: FloatArray,
+        target: FloatArray,
+        shrink: float,
+        poses: FloatArray,
+        starts: FloatArray,
+        disturbance: FloatArray | None = None,
+    ) -> float: ...
+    def com_prediction(
+        self, t: float, state: FloatArray, zmp: FloatArray, poses: FloatArray, starts: FloatArray
+    ) -> FloatArray: ...
+
+def support_phase(
+    poses: FloatArray, starts: FloatArray, ss_fraction: float, times: FloatArray
+) -> tuple[
+    npt.NDArray[np.int64], npt.NDArray[np.int64], FloatArray, FloatArray, npt.NDArray[np.bool_]
+]: ...
+def zmp_velocity_model(eta: float, delta: float) -> tuple[FloatArray, FloatArray]: ...
+
 class ParametricQp:
     """``min ½zᵀHz + (f + Fθ)ᵀz s.t. Gz ≤ W + Sθ`` over ``theta_min ≤ θ ≤ theta_max``."""
     def __init__(

@@ -12,6 +12,7 @@ import math
 import numpy as np
 import numpy.typing as npt
 
+from .._core import zmp_velocity_model as _zmp_velocity_model
 from ..mpc.models import GRAVITY
 
 FloatArray = npt.NDArray[np.float64]
@@ -35,12 +36,9 @@ def zmp_velocity_model(eta: float, dt: float) -> tuple[FloatArray, FloatArray]:
     Returns ``(A, B)`` with ``x⁺ = A x + B ż``.
     """
     _check_dt(dt)
-    ch, sh = math.cosh(eta * dt), math.sinh(eta * dt)
-    A = np.array(
-        [[ch, sh / eta, 1.0 - ch], [eta * sh, ch, -eta * sh], [0.0, 0.0, 1.0]],
-    )
-    B = np.array([dt - sh / eta, 1.0 - ch, dt])
-    return A, B
+    if not eta > 0:
+        raise ValueError(f"eta must be positive, got {eta}")
+    return _zmp_velocity_model(eta, dt)
 
 
 def jerk_model(

@@ -17,13 +17,11 @@ import numpy as np
 import numpy.typing as npt
 from scipy.spatial import ConvexHull
 
+from .._core import support_phase as support_phase_core
 from .footsteps import FootstepPlan
 
 FloatArray = npt.NDArray[np.float64]
 IntArray = npt.NDArray[np.int64]
-
-#: Fraction of the initial double support during which the ZMP region stays between the feet.
-INITIAL_HOLD = 0.4
 
 
 @dataclass(frozen=True)
@@ -66,33 +64,10 @@ class SupportPhase:
 
 
 def support_phase(plan: FootstepPlan, times: npt.ArrayLike) -> SupportPhase:
-    """The support regions of ``plan`` at ``times`` (see the module docstring for the timeline)."""
-    t = np.atleast_1d(np.asarray(times, dtype=float))
-    n = len(plan)
-    j = np.clip(np.searchsorted(plan.starts, t, side="right") - 1, 0, n - 1)
-    # plan.duration for every step (the last lasts as long as the one before it).
-    durations = np.ones(n)
-    durations[1:-1] = np.diff(plan.starts[1:])
-    if n > 2:
-        durations[-1] = durations[-2]
-    tau = (t - plan.starts[j]) / durations[j]
-    elapsed = np.minimum(tau, 1.0)
-    # Steps in between: single support on f_j, then the region moves from f_j to f_{j+1}.
-    a, b = j.copy(), j + 1
-    single = (tau < plan.ss_fraction) & (j > 0) & (j < n - 1)
-    s = np.where(single, 0.0, (tau - plan.ss_fraction) / (1.0 - plan.ss_fraction))
-    # Initial double support: hold between the feet, then move onto f_1. Starting at rest
-    # (x_u between the feet) the stability constraint only admits a ZMP that leaves the
-    # middle late enough: its e^{−ηt}-weighted mean must stay near x_u.
-    first = j == 0
-    ramp = np.clip((t / plan.starts[1] - INITIAL_HOLD) / (1 - INITIAL_HOLD), 0.0, 1.0)
-    a[first], b[first], s[first] = 0, 1, 0.5 + 0.5 * ramp[first]
-    # After the last footstep: settle between the last two feet.
-    last = (j == n - 1) & ~first
-    a[last], b[last], s[last] = n - 2, n - 1, 1.0 - 0.5 * elapsed[last]
-    th_a, th_b = plan.poses[a, 2], plan.poses[b, 2]
-    dth = (th_b - th_a + np.pi) % (2 * np.pi) - np.pi
-    return SupportPhase(a, b, s, th_a + s * dth, single)
+    """The support regions of ``plan`` at ``times`` (see the module docstring for the
+    timeline; computed by the compiled core, which IS-MPC's ticks share)."""
+    t = np.ascontiguousarray(np.atleast_1d(times), dtype=float)
+    return SupportPhase(*support_phase_core(plan.poses, plan.starts, plan.ss_fraction, t))
 
 
 def region_centres(plan: FootstepPlan, phase: SupportPhase, foot: FootGeometry) -> FloatArray:

@@ -13,6 +13,7 @@ mod batch;
 mod convert;
 mod core_solver;
 mod explicit;
+mod gait;
 mod mpc;
 mod result;
 mod solve;
@@ -101,6 +102,9 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("METHODS", ferroqp::Method::ALL.map(|x| x.as_str()).to_vec())?;
     m.add_class::<core_solver::CoreSolver>()?;
     m.add_class::<mpc::CondensedMpc>()?;
+    m.add_class::<gait::CoreIsMpc>()?;
+    m.add_function(wrap_pyfunction!(gait::support_phase, m)?)?;
+    m.add_function(wrap_pyfunction!(gait::zmp_velocity_model, m)?)?;
     m.add_function(wrap_pyfunction!(mpc::dare, m)?)?;
     m.add_function(wrap_pyfunction!(solve::default_settings, m)?)?;
     m.add_function(wrap_pyfunction!(solve::solve_qp, m)?)?;

@@ -16,6 +16,7 @@ pub mod batch;
 mod constraints;
 mod error;
 pub mod explicit;
+pub mod gait;
 pub mod gpad;
 pub mod ipm;
 pub mod linalg;

@@ -323,6 +323,11 @@ impl CscMatrix {
         &mut self.values
     }
     /// Same dimensions and sparsity pattern.
+    /// The pattern and the values at once, for writing values along the pattern.
+    pub fn parts_mut(&mut self) -> (&[usize], &[usize], &mut [f64]) {
+        (&self.colptr, &self.rowind, &mut self.values)
+    }
+
     pub fn same_pattern(&self, other: &CscMatrix) -> bool {
         self.nrows == other.nrows
             && self.ncols == other.ncols
