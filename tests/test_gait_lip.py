@@ -10,6 +10,7 @@ from ferroqp.gait import (
     ISMPC,
     TAILS,
     FootGeometry,
+    FootstepPlan,
     JerkMPC,
     KinematicLimits,
     PreviewController,
@@ -286,3 +287,18 @@ def test_bad_input_names_argument() -> None:
     with pytest.raises(ValueError, match="com_height"):
         eta_of(-1.0)
     assert min_preview_horizon(1.6, ETA, 0.5, 0.02) > 1.6
+
+
+def test_zmp_inside_agrees_with_qhull(rng) -> None:
+    from scipy.spatial import ConvexHull
+
+    foot = FootGeometry()
+    for _ in range(2000):
+        poses = rng.uniform([-0.3, -0.3, -np.pi], [0.3, 0.3, np.pi], (2, 3))
+        plan = FootstepPlan(poses, ["left", "right"], np.array([0.0, 1.0]), 0.6)
+        corners = np.vstack([foot.corners(p) for p in poses])
+        hull = ConvexHull(corners)
+        z = rng.uniform(-0.4, 0.4, 2)
+        expected = bool(np.all(hull.equations[:, :2] @ z + hull.equations[:, 2] <= 1e-9))
+        # Initial double support: the hull of both feet.
+        assert zmp_inside(plan, foot, 0.1, z) == expected

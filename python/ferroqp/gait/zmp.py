@@ -15,7 +15,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
-from scipy.spatial import ConvexHull
 
 from .._core import support_phase as support_phase_core
 from .footsteps import FootstepPlan
@@ -84,9 +83,31 @@ def zmp_inside(plan: FootstepPlan, foot: FootGeometry, t: float, zmp: FloatArray
     """
     ph = support_phase(plan, [t])
     feet = [ph.a[0]] if ph.single[0] else [ph.a[0], ph.b[0]]
-    pts = np.vstack([foot.corners(plan.poses[i]) for i in feet])
-    hull = ConvexHull(pts)
-    return bool(np.all(hull.equations[:, :2] @ zmp + hull.equations[:, 2] <= 1e-9))
+    pts = [tuple(c) for i in feet for c in foot.corners(plan.poses[i]).tolist()]
+    return _inside_hull(pts, (float(zmp[0]), float(zmp[1])))
+
+
+def _cross(o: tuple[float, float], a: tuple[float, float], b: tuple[float, float]) -> float:
+    return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+
+
+def _inside_hull(pts: list[tuple[float, float]], p: tuple[float, float]) -> bool:
+    """Whether ``p`` lies in the convex hull of ``pts`` (within 1e-9 m of each edge), by
+    Andrew's monotone chain: a few µs for the 8 corners of two feet, where qhull took 1.5 ms
+    of every tick of a walk."""
+    pts = sorted(set(pts))
+    hull: list[tuple[float, float]] = []
+    for chain in (pts, pts[::-1]):  # lower hull, then upper, counter-clockwise
+        start = len(hull)
+        for q in chain:
+            while len(hull) >= start + 2 and _cross(hull[-2], hull[-1], q) <= 0.0:
+                hull.pop()
+            hull.append(q)
+        hull.pop()
+    for a, b in zip(hull, hull[1:] + hull[:1]):
+        if _cross(a, b, p) < -1e-9 * math.hypot(b[0] - a[0], b[1] - a[1]):
+            return False
+    return True
 
 
 def swing_phase(plan: FootstepPlan, t: float) -> tuple[int, int, float] | None:
