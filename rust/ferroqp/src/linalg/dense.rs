@@ -44,6 +44,10 @@ pub struct DenseCholesky {
     par: Par,
     /// The factor's lower bandwidth when the solves use banded loops (set by `factor`).
     band: Option<usize>,
+    /// With `band`, the reciprocals of L's diagonal (set by `factor`; empty otherwise, to
+    /// spare small factors an allocation): a banded solve is a chain of dependent steps, and
+    /// a division in each one doubled its latency.
+    inv_diag: Vec<f64>,
 }
 
 /// Column-major storage of the matrix and its factor.
@@ -75,6 +79,7 @@ impl Clone for DenseCholesky {
             _ => unreachable!("the storage kind follows the dimension"),
         }
         copy.band = self.band;
+        copy.inv_diag.clone_from(&self.inv_diag);
         copy
     }
 }
@@ -110,6 +115,7 @@ impl DenseCholesky {
             storage,
             par,
             band: None,
+            inv_diag: Vec::new(),
         }
     }
 
@@ -175,7 +181,10 @@ impl DenseCholesky {
             let Some(first) = first else { continue };
             for j in first..n {
                 let col = self.col(j);
-                let inv = 1.0 / col[j];
+                let inv = match self.inv_diag.get(j) {
+                    Some(&inv) => inv,
+                    None => 1.0 / col[j],
+                };
                 let end = n.min(j + bw + 1);
                 for x in block.chunks_exact_mut(n) {
                     let xj = x[j] * inv;
@@ -213,7 +222,16 @@ impl DenseCholesky {
         }
         let bw = self.lower_bandwidth();
         self.band = (bw >= 1 && BAND_FACTOR * (bw + 1) <= n).then_some(bw);
+        self.inv_diag = match self.band {
+            Some(_) => (0..n).map(|j| 1.0 / self.col(j)[j]).collect(),
+            None => Vec::new(),
+        };
         Ok(())
+    }
+
+    /// `1/L[j, j]` per column after [`Self::factor`] of a banded factor (see [`Self::band`]).
+    pub(crate) fn inv_diag(&self) -> &[f64] {
+        &self.inv_diag
     }
 
     /// `L x = b` in place by columns of the band.
@@ -221,7 +239,7 @@ impl DenseCholesky {
         let n = self.n;
         for j in 0..n {
             let col = self.col(j);
-            let xj = b[j] / col[j];
+            let xj = b[j] * self.inv_diag[j];
             b[j] = xj;
             let end = n.min(j + bw + 1);
             for (bi, &lij) in b[j + 1..end].iter_mut().zip(&col[j + 1..end]) {
@@ -241,7 +259,7 @@ impl DenseCholesky {
                 .zip(&col[j + 1..end])
                 .map(|(x, l)| x * l)
                 .sum();
-            b[j] = (b[j] - below) / col[j];
+            b[j] = (b[j] - below) * self.inv_diag[j];
         }
     }
 

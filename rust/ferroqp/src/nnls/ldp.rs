@@ -434,13 +434,14 @@ impl Ldp {
             return (0, 0);
         };
         let (mut next, mut reach, mut j) = (0, first, first);
+        let inv_diag = self.chol.inv_diag();
         while j < n {
             while next < idx.len() && idx[next] == j {
                 x[j] += val[next];
                 next += 1;
             }
             let col = self.chol.col(j);
-            let xj = x[j] * (1.0 / col[j]);
+            let xj = x[j] * inv_diag[j];
             x[j] = xj;
             if xj != 0.0 {
                 let end = n.min(j + bw + 1);
