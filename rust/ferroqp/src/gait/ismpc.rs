@@ -265,10 +265,6 @@ impl IsMpc {
         &self.solver
     }
 
-    pub fn solver_mut(&mut self) -> &mut Solver {
-        &mut self.solver
-    }
-
     /// The last tick's answer: its solution, or the previous one shifted when it failed.
     pub fn answer(&self) -> &[f64] {
         &self.answer
@@ -281,7 +277,7 @@ impl IsMpc {
 
     /// The first footstep that is still free at `t` (the plan's length without footstep
     /// variables).
-    pub fn first_free(&self, plan: &Timeline<'_>, t: f64) -> usize {
+    fn first_free(&self, plan: &Timeline<'_>, t: f64) -> usize {
         if self.cfg.shape.m > 0 {
             plan.landed(t) + 1
         } else {
@@ -291,7 +287,7 @@ impl IsMpc {
 
     /// The support regions of the samples `t + δ … t + Cδ` with the footsteps from
     /// `first_free` on as variables: each centre is `fixed_i + Σ_m wfoot[i, m] · p_m`.
-    pub fn regions(&mut self, plan: &Timeline<'_>, t: f64, first_free: usize) -> Result<()> {
+    fn regions(&mut self, plan: &Timeline<'_>, t: f64, first_free: usize) -> Result<()> {
         let Shape { c, m: nm, .. } = self.cfg.shape;
         self.load_offsets(plan);
         self.regions.clear();
@@ -358,7 +354,7 @@ impl IsMpc {
     }
 
     /// The part of the stability right-hand side linear in the state, per axis.
-    pub fn stability_linear(&self, state: &[[f64; 3]; 2]) -> [f64; 2] {
+    fn stability_linear(&self, state: &[[f64; 3]; 2]) -> [f64; 2] {
         let (c, eta, delta) = (self.cfg.shape.c, self.cfg.eta, self.cfg.delta);
         let scale = match self.cfg.tail {
             Tail::Periodic => 1.0 - (-(c as f64) * eta * delta).exp(),
