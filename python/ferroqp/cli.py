@@ -350,8 +350,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--qp-method",
         choices=("admm", "nnls", "gpad"),
         default=None,
-        help="ferroqp method for the gait QP (default: nnls, or admm when the constraint "
-        "matrix changes every tick: turning, footstep variables, --goal, obstacles)",
+        help="ferroqp method for the gait QP (default: nnls)",
     )
     walk.add_argument(
         "--state-feedback",

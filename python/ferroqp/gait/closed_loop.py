@@ -83,10 +83,6 @@ def check_state_feedback(value: float) -> float:
     return float(value)
 
 
-def _turns(plan: FootstepPlan) -> bool:
-    return bool(np.ptp(plan.poses[:, 2]) > 0)
-
-
 class ISMPCGenerator:
     """IS-MPC re-solved every tick from its own prediction moved towards the measured CoM
     state (position and velocity; the ZMP, IS-MPC's input integrator, is its own).
@@ -110,12 +106,9 @@ class ISMPCGenerator:
         With ``auto_footsteps``: gain from the capture-point error IS-MPC could not take to
         the offset of the candidate footsteps (0: the footsteps ignore the measured state).
     qp_method :
-        ferroqp method for the QP; None: NNLS while its constraint matrix stays fixed
-        (straight or sideways on fixed footsteps), ADMM when it changes every tick (a
-        turning plan rotates the ZMP boxes, footstep variables move their weights).
-    turning :
-        Whether the plan's orientations change along the walk (for the choice of
-        ``qp_method``); None: read off the plan, whose orientations are then final.
+        ferroqp method for the QP; None: NNLS, exact and the fastest here also when the
+        constraint matrix changes every tick (a turning plan rotates the ZMP boxes, footstep
+        variables move their weights: its columns are lazy, see :mod:`ferroqp.nnls`).
     swing_leg :
         The multi-mass option (:class:`~ferroqp.gait.multimass.SwingLeg`): the swing leg's
         planned motion enters IS-MPC as a known ZMP disturbance, evaluated on the previous
@@ -138,7 +131,6 @@ class ISMPCGenerator:
         state_feedback: float = 1.0,
         step_feedback: float = 1.0,
         qp_method: str | None = None,
-        turning: bool | None = None,
         swing_leg: SwingLeg | None = None,
         **mpc_options: Any,
     ) -> None:
@@ -147,7 +139,6 @@ class ISMPCGenerator:
         self.state_feedback = check_state_feedback(state_feedback)
         self.step_feedback = step_feedback
         self.auto_footsteps = auto_footsteps
-        self.turning = _turns(plan) if turning is None else turning
         self._options = dict(delta=delta, tail=tail, margin=margin, **mpc_options)
         self._qp_method = qp_method
         self.swing_leg = swing_leg
@@ -159,7 +150,7 @@ class ISMPCGenerator:
         self.offset = np.zeros(2)  # footstep offset in use (see STEP_RESOLUTION)
 
     def _ismpc(self, auto_footsteps: bool) -> ISMPC:
-        method = self._qp_method or ("admm" if auto_footsteps or self.turning else "nnls")
+        method = self._qp_method or "nnls"
         options = dict(self._options)
         if not auto_footsteps:
             options.pop("half_planes", None)

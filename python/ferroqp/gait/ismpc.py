@@ -124,7 +124,9 @@ class ISMPC:
         How many obstacle half-planes :meth:`solve` may impose on each free footstep (with
         ``auto_footsteps``).
     method, settings :
-        ferroqp method name and settings.
+        ferroqp method name (NNLS by default: exact, and the fastest on this QP with or
+        without footstep variables, BENCHMARKS "IS-MPC solve time per control tick") and
+        settings.
     """
 
     def __init__(
@@ -145,7 +147,7 @@ class ISMPC:
         goal_weight: float = 0.0,
         goal_samples: int = 8,
         half_planes: int = 0,
-        method: str = "admm",
+        method: str = "nnls",
         **settings: Any,
     ) -> None:
         if tail not in TAILS:

@@ -311,7 +311,7 @@ class Navigator:
         )  # fmt: skip
         self.gen = ISMPCGenerator(
             plan, com0, com_height, delta=delta, tail=tail, auto_footsteps=True,
-            margin=margin, state_feedback=state_feedback, qp_method=qp_method, turning=True,
+            margin=margin, state_feedback=state_feedback, qp_method=qp_method,
             beta=cfg.beta, half_planes=len(self.obstacles),
             goal_weight=cfg.goal_weight if isinstance(task, GoalTask) else 0.0,
         )  # fmt: skip

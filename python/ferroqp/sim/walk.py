@@ -140,12 +140,10 @@ class WalkConfig:
     controller runs on its own cart-table state; from the measured state it falls within
     0.2 s)."""
     qp_method: str | None = None
-    """ferroqp method for the gait QP; None: NNLS while its constraint matrix stays fixed
-    (straight or sideways on fixed footsteps), ADMM when it changes every tick (turning
-    rotates the ZMP boxes, footstep variables move their weights). Measured per tick from
-    the measured state, update + solve median: 167 µs NNLS against 200 µs ADMM on the
-    defaults; turning 593 against 336, automatic footsteps 655 against 547 (NNLS forms its
-    least-distance matrix again for each new matrix, ADMM refactors its KKT matrix)."""
+    """ferroqp method for the gait QP; None: NNLS. Measured in the walk (solve median, the
+    same walking metrics): 103 µs NNLS against 253 µs ADMM turning at 0.2 rad/s, 159 against
+    534 µs with automatic footsteps (whose constraint values change every tick: ADMM
+    refactors its KKT matrix, NNLS recomputes the norms of the rows that changed)."""
     step_feedback: float = 1.0
     """With ``auto_footsteps``: gain from the measured capture-point error (measured minus
     planned DCM, beyond a 1 cm dead band) to the offset of the candidate footsteps, so the
