@@ -2,10 +2,11 @@
 
 The walking demo's gait QP, solved every control tick (δ = 10 ms) of a closed loop on the
 exact LIP: the default course (0.2 m/s straight, 1 s initial double support, then 20 steps).
-Reports, per QP method, the median and p99 of `Solver.solve()` wall time per tick, of the
-`Solver.update` calls before it (with footstep variables the constraint matrix changes every
-tick, so this includes a numeric refactorization), and of the whole tick (adding the
-generator's Python work, building the vectors).
+Reports, per QP method, the median and p99 of the QP solve's wall time per tick, the median
+of the solver updates before it (with footstep variables the constraint matrix changes every
+tick: ADMM refactors its KKT matrix, NNLS recomputes the norms of the rows that changed), and
+the median and p99 of the whole tick (`ISMPC.solve`: one call into the compiled core, which
+also assembles the QP and shifts the warm start).
 
     .venv/bin/python benches/ismpc_ticks.py [--seconds 11] [--methods admm,nnls,gpad]
         [--zmp-weight 1000]
@@ -43,6 +44,7 @@ def run(method: str, auto: bool, seconds: float, zmp_weight: float) -> dict[str,
         "update": float(np.median(u)),
         "both": float(np.median(s + u)),
         "tick": float(np.median(w)),
+        "tick_p99": float(np.percentile(w, 99)),
         "unsolved": failed,
         "ticks": len(s),
     }
@@ -61,7 +63,7 @@ def main() -> None:
     args = ap.parse_args()
     print(
         "| QP | method | n | rows | solve median µs | solve p99 µs | update median µs "
-        "| update + solve median µs | tick median µs | unsolved |"
+        "| update + solve median µs | tick median / p99 µs | unsolved |"
     )
     print("|---|---|---|---|---|---|---|---|---|---|")
     for auto in (False, True):
@@ -70,7 +72,8 @@ def main() -> None:
             name = "footsteps as variables" if auto else "fixed footsteps"
             print(
                 f"| {name} | {method} | {r['n']} | {r['rows']} | {r['median']:.0f} | "
-                f"{r['p99']:.0f} | {r['update']:.0f} | {r['both']:.0f} | {r['tick']:.0f} | "
+                f"{r['p99']:.0f} | {r['update']:.0f} | {r['both']:.0f} | "
+                f"{r['tick']:.0f} / {r['tick_p99']:.0f} | "
                 f"{r['unsolved']}/{r['ticks']} |",
                 flush=True,
             )

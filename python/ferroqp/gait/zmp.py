@@ -71,7 +71,8 @@ def support_phase(plan: FootstepPlan, times: npt.ArrayLike) -> SupportPhase:
 
 def region_centres(plan: FootstepPlan, phase: SupportPhase, foot: FootGeometry) -> FloatArray:
     """World centres of the support regions, shape ``(len(times), 2)``."""
-    centres = np.array([foot.centre(p) for p in plan.poses])
+    heading = plan.poses[:, 2]
+    centres = plan.poses[:, :2] + foot.offset * np.column_stack([np.cos(heading), np.sin(heading)])
     return (1 - phase.s)[:, None] * centres[phase.a] + phase.s[:, None] * centres[phase.b]
 
 
