@@ -350,7 +350,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--qp-method",
         choices=("admm", "nnls", "gpad"),
         default=None,
-        help="ferroqp method for the gait QP (default: nnls)",
+        help="ferroqp method for the gait QP (default: nnls; admm with --state-feedback 0)",
     )
     walk.add_argument(
         "--state-feedback",

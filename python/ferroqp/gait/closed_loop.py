@@ -106,9 +106,11 @@ class ISMPCGenerator:
         With ``auto_footsteps``: gain from the capture-point error IS-MPC could not take to
         the offset of the candidate footsteps (0: the footsteps ignore the measured state).
     qp_method :
-        ferroqp method for the QP; None: NNLS, exact and the fastest here also when the
-        constraint matrix changes every tick (a turning plan rotates the ZMP boxes, footstep
-        variables move their weights: its columns are lazy, see :mod:`ferroqp.nnls`).
+        ferroqp method for the QP; None: NNLS with the centring weight (``state_feedback >
+        0``), which keeps the planned ZMP off the support edges and NNLS's active set to a few
+        rows, also when the constraint values change every tick (turning, footstep
+        variables); ADMM without it, where the paper's cost puts tens of ZMP rows in the
+        active set and NNLS pays for each of them every tick.
     swing_leg :
         The multi-mass option (:class:`~ferroqp.gait.multimass.SwingLeg`): the swing leg's
         planned motion enters IS-MPC as a known ZMP disturbance, evaluated on the previous
@@ -150,7 +152,7 @@ class ISMPCGenerator:
         self.offset = np.zeros(2)  # footstep offset in use (see STEP_RESOLUTION)
 
     def _ismpc(self, auto_footsteps: bool) -> ISMPC:
-        method = self._qp_method or "nnls"
+        method = self._qp_method or ("nnls" if self.state_feedback > 0 else "admm")
         options = dict(self._options)
         if not auto_footsteps:
             options.pop("half_planes", None)

@@ -140,10 +140,13 @@ class WalkConfig:
     controller runs on its own cart-table state; from the measured state it falls within
     0.2 s)."""
     qp_method: str | None = None
-    """ferroqp method for the gait QP; None: NNLS. Measured in the walk (solve median, the
-    same walking metrics): 103 µs NNLS against 253 µs ADMM turning at 0.2 rad/s, 159 against
-    534 µs with automatic footsteps (whose constraint values change every tick: ADMM
-    refactors its KKT matrix, NNLS recomputes the norms of the rows that changed)."""
+    """ferroqp method for the gait QP; None: NNLS from the measured state, ADMM with
+    ``state_feedback=0`` (:class:`ferroqp.gait.ISMPCGenerator`). Measured in the walk (solve
+    median, the same walking metrics either way): from the measured state 103 µs NNLS
+    against 253 µs ADMM turning at 0.2 rad/s, 159 against 534 µs with automatic footsteps
+    (whose constraint values change every tick: ADMM refactors its KKT matrix, NNLS
+    recomputes the norms of the rows that changed); with ``state_feedback=0`` ADMM 131
+    against 456 µs, and 243 against 493 µs with automatic footsteps after a 40 N push."""
     step_feedback: float = 1.0
     """With ``auto_footsteps``: gain from the measured capture-point error (measured minus
     planned DCM, beyond a 1 cm dead band) to the offset of the candidate footsteps, so the
