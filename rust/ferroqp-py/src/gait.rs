@@ -42,9 +42,34 @@ fn array2<'py>(
     Ok(arr)
 }
 
+/// [`array2`] for an optional argument (`None` or Python's None: absent).
+fn opt_array2<'py>(
+    arg: &str,
+    obj: Option<&Bound<'py, PyAny>>,
+    rows: Option<usize>,
+    cols: usize,
+) -> PyResult<Option<PyReadonlyArray2<'py, f64>>> {
+    obj.filter(|o| !o.is_none())
+        .map(|o| array2(arg, o, rows, cols))
+        .transpose()
+}
+
 fn slice<'a>(arg: &str, arr: &'a PyReadonlyArray2<'_, f64>) -> PyResult<&'a [f64]> {
     arr.as_slice()
         .map_err(|_| problem_err(arg, "must be C-contiguous"))
+}
+
+/// The entries of an optional array argument, checked finite (empty when absent).
+fn finite_entries<'a>(
+    arg: &str,
+    arr: &'a Option<PyReadonlyArray2<'_, f64>>,
+) -> PyResult<&'a [f64]> {
+    let Some(arr) = arr else {
+        return Ok(&[]);
+    };
+    let v = slice(arg, arr)?;
+    finite(arg, v)?;
+    Ok(v)
 }
 
 fn finite(arg: &str, v: &[f64]) -> PyResult<()> {
@@ -335,30 +360,13 @@ impl CoreIsMpc {
             }
             None => [0.0; 2],
         };
-        let planes = match half_planes.filter(|o| !o.is_none()) {
-            Some(o) => Some(array2("half_planes", o, None, 3)?),
-            None => None,
-        };
-        let planes: Vec<[f64; 3]> = match &planes {
-            Some(p) => {
-                let v = slice("half_planes", p)?;
-                finite("half_planes", v)?;
-                v.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect()
-            }
-            None => Vec::new(),
-        };
-        let dist = match disturbance.filter(|o| !o.is_none()) {
-            Some(o) => Some(array2("zmp_disturbance", o, Some(c), 2)?),
-            None => None,
-        };
-        let dist: &[f64] = match &dist {
-            Some(d) => {
-                let v = slice("zmp_disturbance", d)?;
-                finite("zmp_disturbance", v)?;
-                v
-            }
-            None => &[],
-        };
+        let planes = opt_array2("half_planes", half_planes, None, 3)?;
+        let planes: Vec<[f64; 3]> = finite_entries("half_planes", &planes)?
+            .chunks_exact(3)
+            .map(|c| [c[0], c[1], c[2]])
+            .collect();
+        let dist = opt_array2("zmp_disturbance", disturbance, Some(c), 2)?;
+        let dist = finite_entries("zmp_disturbance", &dist)?;
         let starts: PyReadonlyArray1<f64> = starts
             .extract()
             .map_err(|_| problem_err("plan", "starts must be a 1-D float64 array"))?;
@@ -416,14 +424,8 @@ impl CoreIsMpc {
     ) -> PyResult<f64> {
         let (base, target) = (state("base", base)?, state("target", target)?);
         let c = self.inner.config().shape.c;
-        let dist = match disturbance.filter(|o| !o.is_none()) {
-            Some(o) => Some(array2("zmp_disturbance", o, Some(c), 2)?),
-            None => None,
-        };
-        let dist: &[f64] = match &dist {
-            Some(d) => slice("zmp_disturbance", d)?,
-            None => &[],
-        };
+        let dist = opt_array2("zmp_disturbance", disturbance, Some(c), 2)?;
+        let dist = finite_entries("zmp_disturbance", &dist)?;
         let (poses, starts) = plan_arrays(poses, starts)?;
         let plan = self.timeline(slice("plan", &poses)?, starts.as_slice()?);
         self.inner
