@@ -142,7 +142,9 @@ pub fn solve(problem: Problem, settings: Settings, x0: Option<&[f64]>) -> Result
         ..settings.clone()
     };
     let then = plan.then.expect("a budget comes with a next method");
-    let mut first = Solver::new(plan.first, problem.clone(), capped)?;
+    // The first solver keeps the problem as given: it is copied only for a hand-over (a copy
+    // per solve was as large as the problem's data, 52 KB per condensed AFTI-16 QP).
+    let mut first = Solver::new(plan.first, problem, capped)?;
     if x0.is_some() {
         first.warm_start(x0, None)?;
     }
@@ -165,6 +167,7 @@ pub fn solve(problem: Problem, settings: Settings, x0: Option<&[f64]>) -> Result
     if st.time_limit > 0.0 {
         st.time_limit = (st.time_limit - spent).max(f64::MIN_POSITIVE);
     }
+    let problem = first.problem();
     let mut second = Solver::new(then, problem.clone(), st)?;
     // An answer short of the tolerances is next to the solution: the next method starts
     // there. A point cut off by the budget is not (a partial active set), and starting ADMM
@@ -182,7 +185,7 @@ pub fn solve(problem: Problem, settings: Settings, x0: Option<&[f64]>) -> Result
         sol.solve_time + next.solve_time,
     );
     let first_iterations = Some(sol.iterations);
-    let mut kept = if better(&sol, &next, &problem, &settings) {
+    let mut kept = if better(&sol, &next, problem, &settings) {
         sol
     } else {
         next
