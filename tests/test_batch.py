@@ -110,6 +110,31 @@ def test_a_bad_problem_gives_its_error_and_the_others_their_answers():
     assert "`h`" in str(out[1]) and "`P`" in str(out[3])
 
 
+def test_matrices_read_in_place_give_the_errors_of_a_single_solve():
+    """Contiguous float64 matrices are copied by the solving thread: their errors (a NaN in P
+    or G) are still each problem's own, and come before those of later arguments."""
+    P, q, G, h = np.eye(2), np.ones(2), np.ones((1, 2)), np.ones(1)
+    nan_p, nan_g = P.copy(), G.copy()
+    nan_p[0, 1] = np.nan
+    nan_g[0, 0] = np.inf
+    problems = [
+        ferroqp.Problem(nan_p, q),
+        ferroqp.Problem(P, q, nan_g, h),
+        ferroqp.Problem(nan_p, np.array(["a", "b"])),  # both bad: P's error first
+        ferroqp.Problem(P, q, nan_g, np.array(["a"])),  # G's error before h's
+        ferroqp.Problem(P, q, np.asfortranarray(np.ones((2, 2))), np.ones(2)),  # a copy
+        ferroqp.Problem(P, q, G, h),
+    ]
+    for threads in (1, 2):
+        out = ferroqp.solve_many(problems, threads=threads)
+        for k, (p, entry) in enumerate(zip(problems[:4], out)):
+            alone = _error_of(lambda p=p: ferroqp.solve_problem(p))
+            assert type(entry) is type(alone) and str(entry) == str(alone), (threads, k)
+        assert "`P`" in str(out[2]) and "`G`" in str(out[3])
+        for p, entry in zip(problems[4:], out[4:]):
+            same_solution(entry, ferroqp.solve_problem(p))
+
+
 def test_initvals_are_per_problem():
     problems = afti16_problems(6)
     guesses = [None if k % 2 else np.full(problems[k].q.shape, 0.1) for k in range(6)]

@@ -7,14 +7,16 @@ use std::sync::mpsc::{self, RecvTimeoutError};
 
 use ferroqp::batch::{self, Job, Params, Stop};
 use ferroqp::watch::INTERRUPT_POLL;
-use numpy::{IntoPyArray, PyUntypedArrayMethods};
+use ferroqp::{DenseMatrix, Matrix, QpsolversForm};
+use numpy::ndarray::IxDyn;
+use numpy::{IntoPyArray, PyArray, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyList, PyTuple};
 
 use crate::convert::{self, problem_err, setting_err};
 use crate::core_solver::CoreSolver;
 use crate::result::result_object;
-use crate::solve::{form, settings};
+use crate::solve::settings;
 use crate::{guarded, interrupted, signals_pending, to_py};
 
 /// The qpsolvers fields (`P, q, G, h, A, b, lb, ub`, the order of `solve_qp`'s positional
@@ -99,9 +101,78 @@ fn threads(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<usize>> {
     }
 }
 
+/// A C-contiguous, aligned float64 matrix of a problem, copied by the thread that solves the
+/// problem rather than by the converting thread: the copies (52 KB per AFTI-16 QP, most of a
+/// conversion) then run in parallel, and the data is in the solving core's cache, where a copy
+/// made by the converting thread had to travel between the cores.
+struct InPlace {
+    arg: &'static str,
+    data: *const f64,
+    rows: usize,
+    cols: usize,
+}
+
+// SAFETY: the array is held by the batch ([`Chunks::held`]) until its solves have ended, and
+// is only read, as numpy's own routines read arrays without the GIL.
+unsafe impl Send for InPlace {}
+
+impl InPlace {
+    /// `obj` as an in-place matrix if it is such an array (others are converted at once).
+    fn of(arg: &'static str, obj: &Bound<'_, PyAny>, allow_row: bool) -> Option<Self> {
+        let arr = obj.cast::<PyArray<f64, IxDyn>>().ok()?;
+        if !(arr.is_c_contiguous() && arr.is_aligned()) {
+            return None;
+        }
+        let (rows, cols) = match *arr.shape() {
+            [r, c] => (r, c),
+            [c] if allow_row => (1, c),
+            _ => return None,
+        };
+        (rows * cols > 0).then(|| Self {
+            arg,
+            data: arr.data(),
+            rows,
+            cols,
+        })
+    }
+
+    /// The core's matrix (as `convert::matrix` makes it).
+    fn matrix(&self) -> ferroqp::Result<Matrix> {
+        // SAFETY: the array holds `rows × cols` entries from `data`, alive (see above).
+        let values = unsafe { std::slice::from_raw_parts(self.data, self.rows * self.cols) };
+        DenseMatrix::new(self.arg, self.rows, self.cols, values.to_vec()).map(Matrix::Dense)
+    }
+}
+
+/// A converted problem of `solve_many` whose in-place matrices P, G, A (in that order) are
+/// yet to be copied, on the thread that solves it ([`Pending::into_job`]).
+struct Pending {
+    job: Job,
+    in_place: [Option<InPlace>; 3],
+}
+
+impl Pending {
+    fn into_job(self) -> ferroqp::Result<Job> {
+        let Pending { mut job, in_place } = self;
+        let [p, g, a] = in_place;
+        let form = &mut job.form;
+        for (slot, m) in [(&mut form.p, p), (&mut form.g, g), (&mut form.a, a)] {
+            if let Some(m) = m {
+                *slot = Some(m.matrix()?);
+            }
+        }
+        Ok(job)
+    }
+}
+
 /// One problem of `solve_many`: an object with the qpsolvers fields (a `qpsolvers.Problem`,
-/// a `ferroqp.Problem`) or a tuple of `solve_qp`'s positional arguments.
-fn job(item: &Bound<'_, PyAny>, x0: Option<&Bound<'_, PyAny>>) -> PyResult<Job> {
+/// a `ferroqp.Problem`) or a tuple of `solve_qp`'s positional arguments. Its in-place
+/// matrices are pushed to `held`; its errors are those `solve_qp` raises, in the same order.
+fn job<'py>(
+    item: &Bound<'py, PyAny>,
+    x0: Option<&Bound<'py, PyAny>>,
+    held: &mut Vec<Bound<'py, PyAny>>,
+) -> PyResult<Pending> {
     let py = item.py();
     let mut args: [Option<Bound<'_, PyAny>>; FIELDS] = Default::default();
     if let Ok(t) = item.cast::<PyTuple>() {
@@ -134,19 +205,46 @@ fn job(item: &Bound<'_, PyAny>, x0: Option<&Bound<'_, PyAny>>) -> PyResult<Job> 
     }
     let present = |i: usize| args[i].as_ref().filter(|v| !v.is_none());
     let q = present(1).ok_or_else(|| problem_err("q", "is required (the linear cost vector)"))?;
-    let f = form(
-        present(0),
-        q,
-        present(2),
-        present(3),
-        present(4),
-        present(5),
-        present(6),
-        present(7),
-    )?;
-    Ok(Job {
-        form: f,
-        x0: convert::opt_vector("initvals", x0)?,
+    let mut in_place: [Option<InPlace>; 3] = Default::default();
+    let mut matrix = |k: usize, arg: &'static str, i: usize, allow_row: bool| {
+        let Some(obj) = present(i) else {
+            return Ok(None);
+        };
+        if let Some(m) = InPlace::of(arg, obj, allow_row) {
+            held.push(obj.clone());
+            in_place[k] = Some(m);
+            return Ok(None);
+        }
+        convert::matrix(arg, obj, allow_row).map(Some)
+    };
+    let form = (|| {
+        Ok(QpsolversForm {
+            p: matrix(0, "P", 0, false)?,
+            q: convert::vector("q", q)?,
+            g: matrix(1, "G", 2, true)?,
+            h: convert::opt_vector("h", present(3))?,
+            a: matrix(2, "A", 4, true)?,
+            b: convert::opt_vector("b", present(5))?,
+            lb: convert::opt_vector("lb", present(6))?,
+            ub: convert::opt_vector("ub", present(7))?,
+        })
+    })();
+    let form = match form {
+        Ok(f) => f,
+        Err(e) => {
+            // The matrices before the bad argument come first, as in `solve_qp`'s conversion.
+            for m in in_place.iter().flatten() {
+                m.matrix().map_err(to_py)?;
+            }
+            return Err(e);
+        }
+    };
+    Ok(Pending {
+        job: Job {
+            form,
+            x0: convert::opt_vector("initvals", x0)?,
+        },
+        in_place,
     })
 }
 
@@ -198,13 +296,14 @@ pub(crate) fn solve_many<'py>(
         guesses: guesses.as_deref(),
         at: 0,
         budget,
+        held: Vec::new(),
     };
     let out = PyList::empty(py);
     if batch::thread_count(threads).map_err(to_py)? == 1 {
-        for chunk in chunks {
+        for chunk in chunks.by_ref() {
             let (converted, jobs) = split(chunk);
             let solved = watched(py, threads, |stop| {
-                batch::solve_many(jobs, method, &s, threads, stop)
+                batch::solve_prepared(jobs, Pending::into_job, method, &s, threads, stop)
             })?;
             append(py, converted, solved, x_only, &out)?;
         }
@@ -226,7 +325,7 @@ pub(crate) fn solve_many<'py>(
                 scope.spawn(move |_| {
                     // A closed receiver means that this thread gave up the batch.
                     let _ = tx.send(guarded(|| {
-                        batch::solve_many(jobs, method, s, threads, stop)
+                        batch::solve_prepared(jobs, Pending::into_job, method, s, threads, stop)
                     }));
                 });
                 in_flight.push_back((converted, rx));
@@ -258,17 +357,19 @@ struct Chunks<'a, 'py> {
     at: usize,
     /// Matrix and vector entries per chunk.
     budget: usize,
+    /// The arrays read in place ([`InPlace`]), held until the batch's solves have ended.
+    held: Vec<Bound<'py, PyAny>>,
 }
 
 impl Iterator for Chunks<'_, '_> {
-    type Item = Vec<PyResult<Job>>;
+    type Item = Vec<PyResult<Pending>>;
 
     fn next(&mut self) -> Option<Self::Item> {
         let mut chunk = Vec::new();
         let mut values = 0;
         while self.at < self.items.len() && values < self.budget {
             let i = self.at;
-            let j = job(&self.items[i], self.guesses.map(|g| &g[i]));
+            let j = job(&self.items[i], self.guesses.map(|g| &g[i]), &mut self.held);
             values += j.as_ref().map_or(0, stored_values);
             chunk.push(j);
             self.at += 1;
@@ -277,22 +378,23 @@ impl Iterator for Chunks<'_, '_> {
     }
 }
 
-/// Matrix and vector entries a job holds.
-fn stored_values(j: &Job) -> usize {
-    let f = &j.form;
+/// Matrix and vector entries a problem holds.
+fn stored_values(j: &Pending) -> usize {
+    let f = &j.job.form;
     let matrices: usize = [&f.p, &f.g, &f.a]
         .into_iter()
         .flatten()
         .map(|m| m.values().len())
         .sum();
-    matrices + f.q.len()
+    let in_place: usize = j.in_place.iter().flatten().map(|m| m.rows * m.cols).sum();
+    matrices + in_place + f.q.len()
 }
 
 /// A chunk's conversion errors, kept with their problem (`Err`), and the converted problems
 /// for the core in order (`Ok(k)`: the `k`-th of them).
 type Converted = Vec<Result<usize, PyErr>>;
 
-fn split(chunk: Vec<PyResult<Job>>) -> (Converted, Vec<Job>) {
+fn split(chunk: Vec<PyResult<Pending>>) -> (Converted, Vec<Pending>) {
     let mut converted = Vec::with_capacity(chunk.len());
     let mut jobs = Vec::with_capacity(chunk.len());
     for j in chunk {

@@ -175,8 +175,23 @@ pub fn solve_many(
     threads: Option<usize>,
     stop: &Stop,
 ) -> Result<Vec<Result<(AutoSolution, usize)>>> {
+    solve_prepared(jobs, Ok, method, settings, threads, stop)
+}
+
+/// [`solve_many`] for items that `prepare` makes into [`Job`]s on the thread that solves
+/// them, so that a front end can leave the copy of each problem's data to that thread (its
+/// error is the problem's).
+pub fn solve_prepared<J: Send>(
+    items: Vec<J>,
+    prepare: impl Fn(J) -> Result<Job> + Sync,
+    method: Option<Method>,
+    settings: &Settings,
+    threads: Option<usize>,
+    stop: &Stop,
+) -> Result<Vec<Result<(AutoSolution, usize)>>> {
     settings.validate()?;
-    map(jobs, threads, stop, |job| {
+    map(items, threads, stop, |item| {
+        let job = prepare(item)?;
         let solved = job.form.solve(method, settings.clone(), job.x0.as_deref());
         if let Ok((a, _)) = &solved {
             stop.note(a.solution.status);
@@ -282,6 +297,23 @@ mod tests {
                 sol.solution.x
             );
         }
+    }
+
+    #[test]
+    fn a_preparation_error_is_its_jobs() {
+        let s = Settings::default();
+        let prepare = |k: usize| match k {
+            1 => Err(Error::problem("P", "bad")),
+            k => Ok(job(k as f64)),
+        };
+        let mut out =
+            solve_prepared(vec![0, 1, 2], prepare, None, &s, Some(2), &Stop::new()).unwrap();
+        let alone = solve_many(vec![job(0.0), job(2.0)], None, &s, Some(1), &Stop::new()).unwrap();
+        assert!(matches!(
+            out[1],
+            Err(Error::InvalidProblem { arg: "P", .. })
+        ));
+        assert_eq!(xs(&[out.remove(0), out.remove(1)]), xs(&alone));
     }
 
     #[test]
