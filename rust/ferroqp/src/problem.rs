@@ -513,6 +513,27 @@ impl Problem {
     }
 
     /// Replaces the values of A, keeping its shape and sparsity pattern.
+    /// New values of A in its stored order (row-major when dense, CSC order when sparse),
+    /// written in place: the pattern stays.
+    pub fn set_a_values(&mut self, values: &[f64]) -> Result<()> {
+        let stored = self.a.values_mut();
+        if values.len() != stored.len() {
+            return Err(Error::problem(
+                "A",
+                format!(
+                    "has {} values, expected {} (the stored entries of the original A)",
+                    values.len(),
+                    stored.len()
+                ),
+            ));
+        }
+        if !crate::matrix::all_finite(values) {
+            return Err(Error::problem("A", "values must be finite"));
+        }
+        stored.copy_from_slice(values);
+        Ok(())
+    }
+
     pub fn set_a(&mut self, a: Matrix) -> Result<()> {
         if !same_structure(&a, &self.a) {
             return Err(Error::problem(

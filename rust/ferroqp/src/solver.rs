@@ -21,6 +21,19 @@ pub trait QpMethod: Send + Sync + CloneMethod {
     fn update_variable_bounds(&mut self, lb: Option<&[f64]>, ub: Option<&[f64]>) -> Result<()>;
     fn update_p(&mut self, p: Matrix, triangle: Triangle) -> Result<()>;
     fn update_a(&mut self, a: Matrix) -> Result<()>;
+    /// New values of A in its stored order ([`Problem::set_a_values`]); methods that can
+    /// take them in place do, the others go through [`QpMethod::update_a`] on a copy.
+    fn update_a_values(&mut self, values: &[f64]) -> Result<()> {
+        let mut a = self.problem().a().clone();
+        if a.values().len() != values.len() {
+            return Err(Error::problem(
+                "A",
+                format!("has {} values, expected {}", values.len(), a.values().len()),
+            ));
+        }
+        a.values_mut().copy_from_slice(values);
+        self.update_a(a)
+    }
     /// Starting point in the user's units; `y` holds the duals of `l ≤ Ax ≤ u`.
     fn warm_start(&mut self, x: Option<&[f64]>, y: Option<&[f64]>) -> Result<()>;
     /// An a-priori bound on the iterations needed for accuracy `eps`, for methods that have

@@ -566,7 +566,7 @@ impl IsMpc {
         let solver = &mut self.solver;
         let start = Instant::now();
         if self.a_dirty {
-            solver.update_a(Matrix::Sparse(self.a.clone()))?;
+            solver.update_a_values(self.a.values())?;
             self.a_dirty = false;
         }
         solver.update_q(&self.q)?;

@@ -320,6 +320,16 @@ impl Nnls {
         })
     }
 
+    /// After new values of A: the least-distance data are redone (M is formed again when a
+    /// row is next needed), the factor of `P + εI` is kept.
+    fn a_changed(&mut self) {
+        let start = Instant::now();
+        self.ldp.set_matrix(&self.problem);
+        // The Gram factor belongs to the old M; the warm-start set and centre stay.
+        self.active.clear();
+        self.setup_time = start.elapsed().as_secs_f64();
+    }
+
     /// Redoes the setup for new matrices, keeping the warm-start state.
     fn rebuild(&mut self) -> Result<()> {
         let mut fresh = Nnls::new(self.problem.clone(), self.settings.clone())?;
@@ -962,15 +972,17 @@ impl QpMethod for Nnls {
         self.rebuild()
     }
 
-    /// New values for A: the least-distance data are redone (M is formed again when a row
-    /// is next needed), the factor of `P + εI` is kept.
+    /// New values for A ([`Nnls::a_changed`]).
     fn update_a(&mut self, a: Matrix) -> Result<()> {
         self.problem.set_a(a)?;
-        let start = Instant::now();
-        self.ldp.set_matrix(&self.problem);
-        // The Gram factor belongs to the old M; the warm-start set and centre stay.
-        self.active.clear();
-        self.setup_time = start.elapsed().as_secs_f64();
+        self.a_changed();
+        Ok(())
+    }
+
+    /// New values of A, in place.
+    fn update_a_values(&mut self, values: &[f64]) -> Result<()> {
+        self.problem.set_a_values(values)?;
+        self.a_changed();
         Ok(())
     }
 

@@ -380,7 +380,10 @@ fn lazy_columns_agree_with_formed_ones() {
             matches!(mk(1, 1, &[1.0]), Matrix::Sparse(_))
         );
         let first = s.solve();
-        s.update_a(mk(m, n, &a_of(0.3, m))).unwrap();
+        // New values in place, as the gait tick gives them (the stored order of A).
+        let values = mk(m, n, &a_of(0.3, m)).values().to_vec();
+        assert!(s.update_a_values(&values[1..]).is_err());
+        s.update_a_values(&values).unwrap();
         let second = s.solve();
         s.update_a(mk(m, n, &a_of(-0.2, m / 2))).unwrap();
         (first, second, s.solve())
