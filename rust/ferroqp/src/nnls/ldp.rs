@@ -19,7 +19,8 @@
 //!
 //! With a banded factor and a sparse A the columns are *lazy*: only the row norms are
 //! computed for every row, as `ν_r² = G_r Q⁻¹ G_rᵀ` from the entries of `Q⁻¹` on each
-//! row's pattern (computed once per factor), the products with `M` go through
+//! short row's pattern (computed once per factor; a long row by a sparse banded solve), and
+//! only for the rows whose values changed; the products with `M` go through
 //! `G (L⁻ᵀ v)` ([`Ldp::m_times`]), and a column is formed when its candidate enters the
 //! passive set ([`Ldp::ensure`]). A new A then costs the norms
 //! and the few passive columns instead of all of `M` (IS-MPC with footstep variables, whose
@@ -65,17 +66,12 @@ pub(super) struct SparseRows {
 }
 
 impl SparseRows {
-    /// A's rows and their quadratic forms; `None` if those would take more than `M`
-    /// itself (rows of many entries), whose columns are then formed as usual.
-    fn new(a: &CscMatrix, chol: &DenseCholesky, box_var: &[usize]) -> Option<Self> {
+    /// A's rows and the quadratic forms of the short ones.
+    fn new(a: &CscMatrix, chol: &DenseCholesky, box_var: &[usize]) -> Self {
         let (m, nnz) = (a.nrows(), a.nnz());
         let mut ptr = vec![0; m + 1];
         for &r in a.rowind() {
             ptr[r + 1] += 1;
-        }
-        let forms: usize = ptr.iter().map(|&s| s * s).sum();
-        if forms > a.ncols() * (m + box_var.len()) {
-            return None;
         }
         for r in 0..m {
             ptr[r + 1] += ptr[r];
@@ -102,7 +98,15 @@ impl SparseRows {
         };
         rows.load(a);
         rows.inverse_entries(a, chol, box_var);
-        Some(rows)
+        rows
+    }
+
+    /// Whether row `r`'s norm comes from its quadratic form: rows of `s` entries with
+    /// `s² ≤ n`, no dearer than one solve of length n; a longer row (IS-MPC's stability and
+    /// walk-to rows span the horizon) is solved for instead ([`Ldp::solve_row`]).
+    fn by_form(&self, r: usize, n: usize) -> bool {
+        let s = self.ptr[r + 1] - self.ptr[r];
+        s * s <= n
     }
 
     /// The entries of `Q⁻¹` the row norms need, a column `Q⁻¹e_p` at a time (two banded
@@ -115,7 +119,7 @@ impl SparseRows {
         off.push(0);
         for r in 0..m {
             let s = self.ptr[r + 1] - self.ptr[r];
-            off.push(off[r] + s * s);
+            off.push(off[r] + if self.by_form(r, n) { s * s } else { 0 });
         }
         let mut blocks = vec![0.0; off[m]];
         let mut boxes = vec![usize::MAX; n];
@@ -135,7 +139,7 @@ impl SparseRows {
             if boxes[p] != usize::MAX {
                 self.qbox[boxes[p]] = y[p];
             }
-            for &r in &a.rowind()[entries] {
+            for &r in a.rowind()[entries].iter().filter(|&&r| self.by_form(r, n)) {
                 let span = self.ptr[r]..self.ptr[r + 1];
                 let s = span.len();
                 let at = self.col[span.clone()].partition_point(|&c| c < p);
@@ -148,7 +152,7 @@ impl SparseRows {
         self.pair_off = Vec::with_capacity(m + 1);
         self.pair_off.push(0);
         for r in 0..m {
-            let s = self.ptr[r + 1] - self.ptr[r];
+            let s = if self.by_form(r, n) { self.ptr[r + 1] - self.ptr[r] } else { 0 };
             for ia in 0..s {
                 for ib in ia..s {
                     let q = blocks[off[r] + ia * s + ib];
@@ -162,7 +166,7 @@ impl SparseRows {
         }
     }
 
-    /// `‖L⁻¹G_rᵀ‖` for row `r` of A.
+    /// `‖L⁻¹G_rᵀ‖` for row `r` of A, from its quadratic form ([`SparseRows::by_form`]).
     fn norm(&self, r: usize) -> f64 {
         let (_, val) = self.row(r);
         let sq: f64 = self.pairs[self.pair_off[r]..self.pair_off[r + 1]]
@@ -207,6 +211,8 @@ pub(super) struct Ldp {
     pub(super) lazy: Option<SparseRows>,
     /// Per row, with lazy columns: whether its column of `mt` is formed.
     ready: Vec<bool>,
+    /// Work vector of the lazy norms of long rows (length n, zero between uses).
+    scratch: Vec<f64>,
 
     /// Whether `mt` holds `M` (see the module docs).
     pub(super) formed: bool,
@@ -281,7 +287,7 @@ impl Ldp {
         mark_nonzero(problem, &mut nonzero[..m]);
         let band = chol.band();
         let lazy = match (band, problem.a()) {
-            (Some(_), Matrix::Sparse(a)) => SparseRows::new(a, &chol, &box_var),
+            (Some(_), Matrix::Sparse(a)) => Some(SparseRows::new(a, &chol, &box_var)),
             _ => None,
         };
         let mut ldp = Self {
@@ -293,6 +299,7 @@ impl Ldp {
             mt: Vec::new(),
             lazy,
             ready: vec![false; rows],
+            scratch: vec![0.0; n],
             formed: false,
             nonzero,
             nu: vec![0.0; rows],
@@ -404,16 +411,25 @@ impl Ldp {
                 *nu = if norm > f64::MIN_POSITIVE { norm } else { 0.0 };
             }
         }
-        let lazy = self.lazy.as_mut().expect("called with lazy columns");
+        let mut x = std::mem::take(&mut self.scratch);
         for r in 0..m {
+            let lazy = self.lazy.as_ref().expect("called with lazy columns");
             if !lazy.changed[r] {
                 continue;
             }
-            let norm = lazy.norm(r);
+            let norm = if lazy.by_form(r, n) {
+                lazy.norm(r)
+            } else {
+                let (start, end) = self.solve_row(r, &mut x);
+                let norm = x[start..end].iter().map(|v| v * v).sum::<f64>().sqrt();
+                x[start..end].fill(0.0);
+                norm
+            };
             self.nu[r] = if norm > f64::MIN_POSITIVE { norm } else { 0.0 };
             self.ready[r] = false;
-            lazy.changed[r] = false;
+            self.lazy.as_mut().expect("called with lazy columns").changed[r] = false;
         }
+        self.scratch = x;
         self.formed = true;
         self.normalize_bounds();
         self.formed_entries();
