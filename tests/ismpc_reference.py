@@ -104,45 +104,7 @@ class MPCStep:
 
 
 class ReferenceISMPC:
-    """IS-MPC gait generator over a footstep plan (the plan is updated in place when the
-    footsteps are decision variables).
-
-    Parameters
-    ----------
-    plan :
-        Footstep plan; with ``auto_footsteps`` its poses are the candidates and the chosen
-        footsteps are written back into ``plan.poses`` as they are decided.
-    eta :
-        LIP frequency (1/s).
-    delta, t_c, t_p :
-        Sampling time, control horizon and (anticipative tail) preview horizon in seconds;
-        ``t_p=None`` takes :func:`min_preview_horizon` (at least ``2·t_c``).
-    tail :
-        ``"truncated"``, ``"periodic"`` or ``"anticipative"``.
-    auto_footsteps, beta :
-        Footstep positions inside the control horizon as decision variables, with cost
-        ``β‖p − p̂‖²`` towards the candidates.
-    margin :
-        ``(x, y)`` shrinkage of the foot rectangle for the constraint, metres.
-    zmp_weight :
-        Weight of ``Σ‖z − z_centre‖²``, the ZMP's distance from the support region centres
-        (0, the paper's cost, by default). The ZMP-velocity cost alone keeps the planned ZMP
-        on the trailing edge of the moving support region, with no room left for a measured
-        state that differs from the plan by millimetres; a small weight centres it.
-    stability_slack :
-        If given, the stability constraint becomes soft: a slack per axis with this weight on
-        its square. Off (``None``) by default, as in the paper; on, a measured state from
-        which the constraint cannot be met (after a push, or the model mismatch of a real
-        robot) still gets the plan that violates it least instead of an infeasible QP.
-    goal_weight, goal_samples :
-        Weight of the walk-to cost ``Σ‖c_i − goal‖²`` over ``goal_samples`` evenly spaced
-        samples of the control horizon (0: no goal cost; :meth:`solve` then takes no goal).
-    half_planes :
-        How many obstacle half-planes :meth:`solve` may impose on each free footstep (with
-        ``auto_footsteps``).
-    method, settings :
-        ferroqp method name and settings.
-    """
+    """The former ``ferroqp.gait.ISMPC`` (same parameters, same per-tick methods)."""
 
     def __init__(
         self,
@@ -165,28 +127,8 @@ class ReferenceISMPC:
         method: str = "admm",
         **settings: Any,
     ) -> None:
-        if tail not in TAILS:
-            raise ValueError(f"tail must be one of {TAILS}, got {tail!r}")
-        if not (delta > 0 and t_c >= delta):
-            raise ValueError(f"delta and t_c must satisfy 0 < delta <= t_c, got {delta}, {t_c}")
-        if not eta > 0:
-            raise ValueError(f"eta must be positive, got {eta}")
-        if not beta > 0:
-            raise ValueError(f"beta must be positive, got {beta}")
-        if stability_slack is not None and not stability_slack > 0:
-            raise ValueError(f"stability_slack must be positive, got {stability_slack}")
         self.slack = stability_slack
-        if not zmp_weight >= 0:
-            raise ValueError(f"zmp_weight must be nonnegative, got {zmp_weight}")
         self.zmp_weight = zmp_weight
-        if not goal_weight >= 0:
-            raise ValueError(f"goal_weight must be nonnegative, got {goal_weight}")
-        if not (isinstance(goal_samples, int) and goal_samples >= 1):
-            raise ValueError(f"goal_samples must be a positive integer, got {goal_samples!r}")
-        if not (isinstance(half_planes, int) and half_planes >= 0):
-            raise ValueError(f"half_planes must be a nonnegative integer, got {half_planes!r}")
-        if half_planes and not auto_footsteps:
-            raise ValueError("half_planes constrain footstep variables: they need auto_footsteps")
         self.goal_weight = goal_weight
         self.K = goal_samples if goal_weight > 0 else 0
         self.H = half_planes
