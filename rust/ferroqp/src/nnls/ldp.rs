@@ -152,7 +152,11 @@ impl SparseRows {
         self.pair_off = Vec::with_capacity(m + 1);
         self.pair_off.push(0);
         for r in 0..m {
-            let s = if self.by_form(r, n) { self.ptr[r + 1] - self.ptr[r] } else { 0 };
+            let s = if self.by_form(r, n) {
+                self.ptr[r + 1] - self.ptr[r]
+            } else {
+                0
+            };
             for ia in 0..s {
                 for ib in ia..s {
                     let q = blocks[off[r] + ia * s + ib];
@@ -427,7 +431,10 @@ impl Ldp {
             };
             self.nu[r] = if norm > f64::MIN_POSITIVE { norm } else { 0.0 };
             self.ready[r] = false;
-            self.lazy.as_mut().expect("called with lazy columns").changed[r] = false;
+            self.lazy
+                .as_mut()
+                .expect("called with lazy columns")
+                .changed[r] = false;
         }
         self.scratch = x;
         self.formed = true;
