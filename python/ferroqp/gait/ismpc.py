@@ -124,9 +124,12 @@ class ISMPC:
         How many obstacle half-planes :meth:`solve` may impose on each free footstep (with
         ``auto_footsteps``).
     method, settings :
-        ferroqp method name (NNLS by default: exact, and the fastest on this QP with or
-        without footstep variables, BENCHMARKS "IS-MPC solve time per control tick") and
-        settings.
+        ferroqp method name and settings. ADMM by default: its cost stays bounded from any
+        state, while NNLS, 2–3× faster on the ticks of a walk (BENCHMARKS "IS-MPC solve time
+        per control tick"), can spend thousands of active-set changes (minutes) before giving
+        up on a state from which the stability constraint cannot be met;
+        :class:`~ferroqp.gait.ISMPCGenerator`, which keeps its state feasible
+        (:meth:`reachable_fraction`), picks NNLS.
     """
 
     def __init__(
@@ -147,7 +150,7 @@ class ISMPC:
         goal_weight: float = 0.0,
         goal_samples: int = 8,
         half_planes: int = 0,
-        method: str = "nnls",
+        method: str = "admm",
         **settings: Any,
     ) -> None:
         if tail not in TAILS:
